@@ -1,0 +1,23 @@
+# The two set-up commands of the README: `make reproduce` (the main job) and `make test` (the test suite).
+# Both create .venv from environment.txt on first use.
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+
+.PHONY: reproduce test lint
+reproduce: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce
+
+test: $(STAMP)
+	MUJOCO_GL=egl PISTAM_FAST=1 $(VENV)/bin/python -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
+
+$(STAMP): environment.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install -q --upgrade pip
+	$(VENV)/bin/pip install -q -r environment.txt
+	$(VENV)/bin/pip install -q -e .
+	$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
+	touch $(STAMP)

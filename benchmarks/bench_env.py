@@ -1,0 +1,58 @@
+"""Env steps per second against the raw ``mj_step`` rate for the same number of physics substeps.
+
+    python benchmarks/bench_env.py [--steps 2000]
+
+Both are measured in the same run on the same model; the ratio is the env's overhead (IK, features, the
+human's processes, reward) over bare physics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+
+from pistam.env import N_ACTIONS, HandoverEnv
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    env = HandoverEnv()
+    env.reset(seed=args.seed)
+    actions = np.random.default_rng(args.seed).integers(N_ACTIONS, size=args.steps)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(int(a))
+        if terminated or truncated:
+            env.reset()
+    env_seconds = time.perf_counter() - start
+
+    model, data = env.model, mujoco.MjData(env.model)
+    mujoco.mj_forward(model, data)
+    start = time.perf_counter()
+    for _ in range(args.steps):
+        mujoco.mj_step(model, data, nstep=env.n_substeps)
+    physics_seconds = time.perf_counter() - start
+
+    snapshot = env.get_state()
+    start = time.perf_counter()
+    for _ in range(args.steps):
+        env.set_state(snapshot)
+    restore_seconds = time.perf_counter() - start
+
+    print(f"model: nq={model.nq} nv={model.nv} nu={model.nu}, {env.n_substeps} substeps of {model.opt.timestep} s")
+    print(f"env.step          {args.steps / env_seconds:9.0f} steps/s  ({1e3 * env_seconds / args.steps:.3f} ms)")
+    print(f"raw mj_step x{env.n_substeps}    {args.steps / physics_seconds:9.0f} steps/s  "
+          f"({1e3 * physics_seconds / args.steps:.3f} ms)")  # fmt: skip
+    print(f"env.set_state     {args.steps / restore_seconds:9.0f} /s       ({1e6 * restore_seconds / args.steps:.1f} µs)")
+    print(f"ratio env/raw time: {env_seconds / physics_seconds:.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,11 @@
+"""π-STAM: Policy Improvement with Spatio-Temporal Affordance Maps (Riccio, Capobianco, Nardi).
+
+``import pistam`` registers the Gymnasium environment ``pistam/Handover-v0``.
+"""
+
+import gymnasium as gym
+
+__version__ = "0.1.0"
+
+if "pistam/Handover-v0" not in gym.registry:
+    gym.register(id="pistam/Handover-v0", entry_point="pistam.env.handover:HandoverEnv")

@@ -1,0 +1,139 @@
+"""The state vector of the handover task (paper Sec. V-A): one named float per entry.
+
+All poses are in the robot's base frame B (origin on the floor under the torso, x forward, y left, z up),
+which is what the robot knows from its own kinematics, except the last three entries, which place the base
+relative to the ball in the world frame (used by the 5 cm spatial heat-maps).
+
+| features | meaning |
+|---|---|
+| ``head_x, head_y, head_z`` | top camera position in B (m) |
+| ``head_yaw, head_pitch`` | head joint angles (rad; yaw left positive, pitch down positive, as on NAO) |
+| ``{l,r}hand_{x,y,z}`` | grasp point of the hand in B (m) |
+| ``{l,r}hand_{roll,pitch,yaw}`` | orientation of the hand in B (rad, ZYX Euler angles) |
+| ``{l,r}hand_closed`` | hand state: 1 closed, 0 open |
+| ``ball_x, ball_y, ball_z`` | ball position in B (m) |
+| ``ball_dist, ball_bearing`` | horizontal distance (m) and bearing (rad) from the base to the ball |
+| ``{l,r}hand_ball_dist`` | distance from each grasp point to the ball centre (m) |
+| ``{top,bottom}_{u,v}`` | ball in each camera's image, normalised to [-1, 1] at the image border (u right, v up) |
+| ``{top,bottom}_visible`` | 1 when the ball projects inside that image, else 0 |
+| ``attention`` | the attention bit: 1 while the human looks at the robot |
+| ``base_x, base_y, base_yaw`` | base position minus ball position in the world frame (m), base heading (rad) |
+
+Out of view is represented, never NaN: a ball outside the image has its (u, v) clipped to [-2, 2] and
+``visible = 0``; a ball behind the camera gets the sentinel (u, v) = (2, 2).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from pistam.env.actions import BODY_STEP, HAND_STEP, HEAD_STEP
+
+CAMERAS = ("camera_top", "camera_bottom")
+HFOV = np.deg2rad(60.9)
+"""Horizontal field of view of both NAO V4 cameras."""
+VFOV = np.deg2rad(47.64)
+"""Vertical field of view of both NAO V4 cameras."""
+OUT_OF_VIEW = 2.0
+"""Image coordinates are clipped to ±OUT_OF_VIEW; a ball behind the camera reads (OUT_OF_VIEW, OUT_OF_VIEW)."""
+
+
+def _hand(side: str) -> list[str]:
+    return [f"{side}hand_{k}" for k in ("x", "y", "z", "roll", "pitch", "yaw")]
+
+
+FEATURE_NAMES: tuple[str, ...] = (
+    "head_x", "head_y", "head_z", "head_yaw", "head_pitch",
+    *_hand("l"), *_hand("r"), "lhand_closed", "rhand_closed",
+    "ball_x", "ball_y", "ball_z", "ball_dist", "ball_bearing", "lhand_ball_dist", "rhand_ball_dist",
+    "top_u", "top_v", "top_visible", "bottom_u", "bottom_v", "bottom_visible",
+    "attention",
+    "base_x", "base_y", "base_yaw",
+)  # fmt: skip
+N_FEATURES = len(FEATURE_NAMES)
+FEATURE_INDEX = {name: i for i, name in enumerate(FEATURE_NAMES)}
+
+
+def _scale(name: str) -> float:
+    if name in ("head_yaw", "head_pitch", "base_yaw", "ball_bearing") or name.endswith(("roll", "pitch", "yaw")):
+        return float(HEAD_STEP)
+    if name.startswith(("lhand", "rhand")) and not name.endswith("closed"):
+        return HAND_STEP
+    if name.startswith(("head_", "ball_", "base_")):
+        return BODY_STEP if name.startswith(("ball", "base")) else HAND_STEP
+    if name.endswith(("_u", "_v")):
+        return 0.1
+    return 1.0  # binary features
+
+
+FEATURE_SCALE = np.array([_scale(n) for n in FEATURE_NAMES])
+"""Per-feature unit of the ρ comparison: about one action step of that feature (m, rad, image units, bits)."""
+
+
+def _euler_zyx(rot: np.ndarray) -> tuple[float, float, float]:
+    """Roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    pitch = float(np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0)))
+    roll = float(np.arctan2(rot[2, 1], rot[2, 2]))
+    yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
+    return roll, pitch, yaw
+
+
+def project(cam_pos: np.ndarray, cam_mat: np.ndarray, point: np.ndarray) -> tuple[float, float, float]:
+    """Pinhole projection of a world ``point`` into a MuJoCo camera: (u, v, visible), u, v in [-2, 2]."""
+    p = cam_mat.reshape(3, 3).T @ (point - cam_pos)
+    depth = -p[2]  # MuJoCo cameras look along their -z axis
+    if depth <= 1e-6:
+        return OUT_OF_VIEW, OUT_OF_VIEW, 0.0
+    u = p[0] / depth / np.tan(HFOV / 2)
+    v = p[1] / depth / np.tan(VFOV / 2)
+    visible = float(abs(u) <= 1.0 and abs(v) <= 1.0)
+    return float(np.clip(u, -OUT_OF_VIEW, OUT_OF_VIEW)), float(np.clip(v, -OUT_OF_VIEW, OUT_OF_VIEW)), visible
+
+
+class FeatureReader:
+    """Reads the state vector out of an ``MjData`` whose kinematics are current (after mj_kinematics)."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.base_body = model.body("base").id
+        self.ball_body = model.body("ball").id
+        self.grasp = (model.site("l_grasp").id, model.site("r_grasp").id)
+        self.hands = (model.body("l_hand").id, model.body("r_hand").id)
+        self.cameras = tuple(model.camera(c).id for c in CAMERAS)
+        self.head_qpos = (model.joint("head_yaw").qposadr[0], model.joint("head_pitch").qposadr[0])
+        self.yaw_qpos = model.joint("base_yaw").qposadr[0]
+
+    def grasp_distances(self, data: mujoco.MjData) -> np.ndarray:
+        """Distance (m) of the left and right grasp points to the ball centre, shape (2,)."""
+        ball = data.xpos[self.ball_body]
+        return np.array([np.linalg.norm(data.site_xpos[s] - ball) for s in self.grasp])
+
+    def read(self, data: mujoco.MjData, hands_closed: tuple[bool, bool], attention: bool) -> np.ndarray:
+        """The state vector, shape (N_FEATURES,), float64."""
+        base_pos = data.xpos[self.base_body]
+        base_rot = data.xmat[self.base_body].reshape(3, 3)
+        ball = data.xpos[self.ball_body]
+
+        def in_base(p: np.ndarray) -> np.ndarray:
+            return base_rot.T @ (p - base_pos)
+
+        out = np.empty(N_FEATURES)
+        out[0:3] = in_base(data.cam_xpos[self.cameras[0]])
+        out[3] = data.qpos[self.head_qpos[0]]
+        out[4] = data.qpos[self.head_qpos[1]]
+        for k, (site, body) in enumerate(zip(self.grasp, self.hands, strict=True)):
+            out[5 + 6 * k : 8 + 6 * k] = in_base(data.site_xpos[site])
+            out[8 + 6 * k : 11 + 6 * k] = _euler_zyx(base_rot.T @ data.xmat[body].reshape(3, 3))
+        out[17], out[18] = float(hands_closed[0]), float(hands_closed[1])
+        ball_b = in_base(ball)
+        out[19:22] = ball_b
+        out[22] = np.hypot(ball_b[0], ball_b[1])
+        out[23] = np.arctan2(ball_b[1], ball_b[0])
+        out[24:26] = self.grasp_distances(data)
+        for k, cam in enumerate(self.cameras):
+            out[26 + 3 * k : 29 + 3 * k] = project(data.cam_xpos[cam], data.cam_xmat[cam], ball)
+        out[32] = float(attention)
+        out[33] = base_pos[0] - ball[0]
+        out[34] = base_pos[1] - ball[1]
+        out[35] = data.qpos[self.yaw_qpos]
+        return out

@@ -1,0 +1,203 @@
+"""The handover environment: Gymnasium API, bounded rewards, exact save/restore, what each action does."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import pistam  # noqa: F401
+from pistam.env import ACTION_NAMES, FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, HandoverEnv, action_index
+from pistam.env.handover import GRASP_RADIUS
+from pistam.env.scripted import scripted_action
+
+F = FEATURE_INDEX
+
+
+@pytest.fixture
+def env():
+    e = HandoverEnv()
+    yield e
+    e.close()
+
+
+def test_registered_env_has_named_spaces():
+    env = gym.make("pistam/Handover-v0")
+    assert env.action_space == gym.spaces.Discrete(27)
+    assert env.observation_space.shape == (len(FEATURE_NAMES),)
+    assert len(env.unwrapped.action_names) == 27 and len(set(env.unwrapped.action_names)) == 27
+    assert len(set(env.unwrapped.feature_names)) == len(FEATURE_NAMES)
+    env.close()
+
+
+def test_check_env_passes(env):
+    check_env(env, skip_render_check=True)
+
+
+def test_random_actions_bounded_finite_and_warning_free(env):
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for _ in range(250):
+            obs, reward, terminated, truncated, _ = env.step(int(rng.integers(N_ACTIONS)))
+            assert 0.0 <= reward <= 1.0
+            assert np.all(np.isfinite(obs))
+            if terminated or truncated:
+                obs, _ = env.reset(seed=int(rng.integers(1 << 30)))
+        assert all(w.number == 0 for w in env.data.warning), [w.number for w in env.data.warning]
+
+
+def test_reset_draws_start_from_delta(env):
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        distance = -obs[F["base_x"]]
+        assert 0.45 - 0.005 <= distance <= 0.60 + 0.005
+        assert abs(obs[F["base_y"]]) <= 0.05 + 1e-9
+        assert abs(obs[F["base_yaw"]]) <= np.deg2rad(10) + 1e-9
+
+
+def test_reset_options_fix_the_start(env):
+    obs, info = env.reset(seed=3, options={"distance": 0.5, "lateral": 0.0, "heading": 0.0, "attention": False})
+    assert obs[F["base_x"]] == pytest.approx(-0.5) and obs[F["base_y"]] == pytest.approx(0.0)
+    assert obs[F["attention"]] == 0.0 and info["attention"] is False
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"distnce": 0.5})
+
+
+def test_same_seed_same_episode():
+    a, b = HandoverEnv(), HandoverEnv()
+    oa, _ = a.reset(seed=11)
+    ob, _ = b.reset(seed=11)
+    for act in np.random.default_rng(0).integers(N_ACTIONS, size=30):
+        ra, rb = a.step(int(act)), b.step(int(act))
+        assert np.array_equal(ra[0], rb[0]) and ra[1] == rb[1]
+
+
+@pytest.mark.parametrize("action", range(N_ACTIONS))
+def test_restore_then_step_is_bit_identical(action):
+    env = HandoverEnv()
+    env.reset(seed=action)
+    for a in np.random.default_rng(action).integers(N_ACTIONS, size=5):
+        env.step(int(a))
+    snapshot = env.get_state()
+    first = env.step(action)
+    after_first = env.get_state()
+    env.step((action + 1) % N_ACTIONS)  # wander off, then come back
+    env.set_state(snapshot)
+    second = env.step(action)
+    after_second = env.get_state()
+    assert np.array_equal(first[0], second[0])
+    assert first[1:4] == second[1:4]
+    assert np.array_equal(after_first.physics, after_second.physics)
+    assert after_first.rng_state == after_second.rng_state
+    assert after_first.steps == after_second.steps and after_first.attention == after_second.attention
+    assert np.array_equal(after_first.drift, after_second.drift)
+
+
+def _effect(env, name, **options):
+    obs, _ = env.reset(seed=0, options={"distance": 0.5, "lateral": 0.0, "heading": 0.0, **options})
+    after, *_ = env.step(action_index(name))
+    return obs, after
+
+
+@pytest.mark.parametrize(
+    ("name", "feature", "sign"),
+    [
+        ("H-L", "head_yaw", +1), ("H-R", "head_yaw", -1), ("H-U", "head_pitch", -1), ("H-D", "head_pitch", +1),
+        ("B-F", "ball_dist", -1), ("B-B", "ball_dist", +1), ("B-L", "ball_y", -1), ("B-R", "ball_y", +1),
+        ("B-RL", "base_yaw", +1), ("B-RR", "base_yaw", -1),
+        ("LA-F", "lhand_x", +1), ("LA-B", "lhand_x", -1), ("LA-L", "lhand_y", +1), ("LA-R", "lhand_y", -1),
+        ("LA-U", "lhand_z", +1), ("LA-D", "lhand_z", -1),
+        ("RA-F", "rhand_x", +1), ("RA-B", "rhand_x", -1), ("RA-L", "rhand_y", +1), ("RA-R", "rhand_y", -1),
+        ("RA-U", "rhand_z", +1), ("RA-D", "rhand_z", -1),
+    ],
+)  # fmt: skip
+def test_each_move_does_what_its_name_says(env, name, feature, sign):
+    before, after = _effect(env, name)
+    change = after[F[feature]] - before[F[feature]]
+    step = {"head": np.deg2rad(10), "body": 0.05, "base": np.deg2rad(10), "ball": 0.05}
+    expected = step.get(feature.split("_")[0], 0.02)
+    assert sign * change > 0.8 * expected, f"{name} changed {feature} by {change:+.4f}"
+
+
+def test_hand_actions_and_null(env):
+    _, closed = _effect(env, "LH-C")
+    assert closed[F["lhand_closed"]] == 1.0 and closed[F["rhand_closed"]] == 0.0
+    env.step(action_index("LH-O"))
+    assert env.features()[F["lhand_closed"]] == 0.0
+    _, right = _effect(env, "RH-C")
+    assert right[F["rhand_closed"]] == 1.0 and right[F["lhand_closed"]] == 0.0
+    before, after = _effect(env, "B-N")
+    robot = [F[n] for n in FEATURE_NAMES if n.startswith(("head_", "lhand", "rhand")) and "ball" not in n]
+    assert np.allclose(before[robot], after[robot], atol=1e-3)
+
+
+def test_closing_far_from_the_ball_is_penalised_and_fails(env):
+    obs, _ = env.reset(seed=0, options={"attention": True})
+    open_reward = env.reward(obs)
+    obs, reward, terminated, *_ = env.step(action_index("LH-C"))
+    assert not terminated and not env.success
+    assert reward < 0.6 * open_reward
+
+
+def _scripted_episode(env, seed, **kwargs):
+    obs, _ = env.reset(seed=seed, options={"attention": True})
+    for _ in range(env.max_steps):
+        obs, reward, terminated, truncated, _ = env.step(scripted_action(obs, **kwargs))
+        if terminated or truncated:
+            return terminated, reward
+    return False, reward
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_scripted_handover_completes(env, seed):
+    terminated, reward = _scripted_episode(env, seed)
+    assert terminated and env.success and reward == 1.0
+    assert min(env.features()[[F["lhand_ball_dist"], F["rhand_ball_dist"]]]) < GRASP_RADIUS
+
+
+def test_no_handover_while_the_human_looks_away(env):
+    env.attention_process = type(env.attention_process)(p_look_away=1.0, p_look_back=0.0)
+    obs, _ = env.reset(seed=0, options={"attention": False})
+    for _ in range(60):  # the scripted reach, then keep closing the hand around the ball
+        a = scripted_action(obs, wait_for_eye_contact=False)
+        obs, reward, terminated, *_ = env.step(a)
+        assert not terminated and obs[F["attention"]] == 0.0
+    assert not env.success
+    assert min(obs[F["lhand_ball_dist"]], obs[F["rhand_ball_dist"]]) < GRASP_RADIUS  # it did reach
+    assert env.data.eq_active[env.model.eq("human_grip").id] == 1
+
+
+def test_attention_switches_stochastically(env):
+    env.reset(seed=5)
+    seen = [env.step(action_index("B-N"))[0][F["attention"]] for _ in range(99)]
+    switches = int(np.sum(np.diff(seen) != 0))
+    assert 2 <= switches <= 40
+
+
+def test_human_hand_drifts_within_bounds(env):
+    env.reset(seed=1)
+    ball = [env.data.xpos[env.model.body("ball").id].copy() for _ in range(50) if env.step(action_index("B-N"))]
+    spread = np.ptp(np.array(ball), axis=0)
+    assert spread.max() > 0.002 and spread.max() < 0.07
+
+
+def test_set_state_rejects_foreign_snapshot(env):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="HandoverSnapshot"):
+        env.set_state(np.zeros(3))
+
+
+def test_out_of_view_is_represented_not_nan(env):
+    env.reset(seed=0, options={"distance": 0.5, "lateral": 0.0, "heading": 0.0})
+    for _ in range(9):
+        obs, *_ = env.step(action_index("B-RL"))  # turn away from the ball
+    for cam in ("top", "bottom"):
+        assert obs[F[f"{cam}_visible"]] == 0.0
+        assert np.isfinite(obs[F[f"{cam}_u"]]) and abs(obs[F[f"{cam}_u"]]) <= 2.0
+
+
+def test_action_names_follow_the_paper():
+    assert ACTION_NAMES[action_index("null")] == "B-N"
+    assert {"H-L", "H-R", "H-U", "H-D", "B-F", "B-RL", "RA-F", "LH-C"} <= set(ACTION_NAMES)
+    with pytest.raises(ValueError, match="unknown action"):
+        action_index("jump")
