@@ -1,0 +1,48 @@
+"""Atomic artifact writing: every file is written to a temporary sibling and renamed into place.
+
+Nothing is ever pickled: datasets and tables are parquet, θ and the policy plain-array ``.npz`` (loaded with
+``allow_pickle=False``), configs JSON.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import pandas as pd
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success it replaces ``path``, on error it is removed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_parquet(frame: pd.DataFrame, path: str | os.PathLike) -> None:
+    with atomic_path(path) as tmp:
+        frame.to_parquet(tmp, index=False)
+
+
+def write_text(text: str, path: str | os.PathLike) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def write_iteration(folder: Path, *, dataset: pd.DataFrame, theta, policy) -> None:
+    """One iteration's dataset (parquet), θ and policy (npz) under ``folder``."""
+    write_parquet(dataset, folder / "dataset.parquet")
+    theta.save(folder / "theta.npz")
+    policy.save(folder / "policy.npz")

@@ -1,0 +1,119 @@
+"""Run configuration: one dataclass, a docstring under every field, validated on construction."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+PRIORS = ("random", "eye_contact")
+
+
+@dataclass(frozen=True)
+class Config:
+    """Settings of one π-STAM run (Algorithm 1) and of its all-legal baseline.
+
+    The defaults are the paper's where it gives them (N = 3, H = 4, ε = 0.3, 10 trials); the others are
+    chosen for this simulator and explained field by field.
+    """
+
+    seed: int = 0
+    """Root seed: D0, Δ draws, roll-ins and every search's Generator derive from it (and iteration, t)."""
+    iterations: int = 3
+    """N, the number of policy-improvement iterations (paper: 3)."""
+    rollin_steps: int = 20
+    """T, roll-in steps per iteration; one UCT search at each. 20 × H = 80 new labels per iteration."""
+    horizon: int = 4
+    """H, UCT levels per search and the look-ahead window (paper: 4)."""
+    epsilon: float = 0.3
+    """ε, probability that an action under the affordance threshold is made legal anyway (paper: 0.3)."""
+    exploration: float = 0.05
+    """C of Eq. 1. Rewards of sibling actions differ by ~0.005–0.05 per step here, so C is on that scale."""
+    final_exploration: float | None = 0.0
+    """C used when choosing a*_h after the simulations. Eq. 1 read literally (None: the same C) picks the action
+    UCT would explore next, often not the best one; 0 takes the best mean value, as UCT usually does."""
+    simulations_per_legal: int = 2
+    """UCT simulations per level, per legal action of the level's root (the budget scales with |legal|)."""
+    rho: float = 0.5
+    """ρ of the state comparison, in units of one action step per feature (pistam.similarity)."""
+    d0_per_action: int = 10
+    """D0 size per action: 27 × 10 random state–action pairs from Δ."""
+    d0_walk: int = 12
+    """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself."""
+    prior: str = "random"
+    """D0: "random" (labels uniform) or "eye_contact" (only head rotations and null without eye contact)."""
+    trials: int = 10
+    """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
+    trial_steps: int = 60
+    """Steps per evaluation trial (a completed handover ends it early; remaining steps count as reward 1)."""
+    trial_seed: int = 10_000
+    """Trial k starts from Δ with seed trial_seed + k, the same for π-STAM and the baseline."""
+    k_max: int = 3
+    """Largest number of Gaussian components per action (chosen by BIC), for θ and for the policy."""
+    reg_covar: float = 1e-2
+    """Covariance regularisation of every Gaussian, in standardised feature units."""
+    max_steps: int = 100
+    """The environment's episode step limit during roll-in and search."""
+    algorithms: tuple[str, ...] = ("pistam", "baseline")
+    """Which algorithms the run executes: "pistam" (affordance-legal actions) and/or "baseline" (all legal)."""
+    record: bool = True
+    """Write a Rerun recording per algorithm (pistam.record)."""
+    extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    """Free-form notes stored with the config (not used by the algorithm)."""
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, name: str, rule: str) -> None:
+            if not ok:
+                raise ValueError(f"{name} must be {rule}, got {getattr(self, name)!r}")
+
+        for name in ("iterations", "rollin_steps", "horizon", "simulations_per_legal", "d0_per_action",
+                     "trials", "trial_steps", "k_max", "max_steps"):  # fmt: skip
+            value = getattr(self, name)
+            need(isinstance(value, int) and not isinstance(value, bool) and value >= 1, name, "an int >= 1")
+        need(isinstance(self.d0_walk, int) and self.d0_walk >= 0, "d0_walk", "an int >= 0")
+        need(isinstance(self.seed, int) and self.seed >= 0, "seed", "an int >= 0")
+        need(isinstance(self.trial_seed, int) and self.trial_seed >= 0, "trial_seed", "an int >= 0")
+        need(0.0 <= self.epsilon <= 1.0, "epsilon", "in [0, 1]")
+        need(self.exploration >= 0.0, "exploration", ">= 0")
+        need(self.final_exploration is None or self.final_exploration >= 0.0, "final_exploration", "None or >= 0")
+        need(self.rho > 0.0, "rho", "> 0")
+        need(self.reg_covar > 0.0, "reg_covar", "> 0")
+        need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
+        need(
+            len(self.algorithms) >= 1 and all(a in ("pistam", "baseline") for a in self.algorithms),
+            "algorithms",
+            'a non-empty tuple of "pistam" and/or "baseline"',
+        )
+
+    @classmethod
+    def quick(cls, **overrides: Any) -> Config:
+        """A configuration small enough for tests: a few seconds per algorithm."""
+        settings = dict(iterations=2, rollin_steps=3, horizon=2, simulations_per_legal=1, d0_per_action=4,
+                        d0_walk=4, trials=2, trial_steps=15)  # fmt: skip
+        settings.update(overrides)
+        return cls(**settings)
+
+    def replace(self, **changes: Any) -> Config:
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self) -> str:
+        data = dataclasses.asdict(self)
+        data["algorithms"] = list(self.algorithms)
+        return json.dumps(data, indent=2, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> Config:
+        data = json.loads(text)
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown config fields {sorted(unknown)}; known: {sorted(known)}")
+        if "algorithms" in data:
+            data["algorithms"] = tuple(data["algorithms"])
+        return cls(**data)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Config:
+        return cls.from_json(Path(path).read_text())

@@ -1,0 +1,64 @@
+"""``pistam reproduce``: π-STAM and the baseline on one shared D0, the results tables, figures, recordings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from pistam import artifacts
+from pistam.config import Config
+from pistam.datasets import initial_dataset
+from pistam.env import HandoverEnv
+from pistam.events import Observer
+from pistam.loop import RunResult, run
+
+TABLES = ("trials", "searches", "iterations")
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The runs of one ``reproduce`` and where their files are."""
+
+    out_dir: Path
+    runs: dict[str, RunResult]
+    tables: dict[str, pd.DataFrame]
+    recordings: dict[str, Path]
+    figures: dict[str, Path]
+
+
+def reproduce(config: Config, out_dir: str | Path, *, recordings_dir: str | Path | None = None,
+              figures: bool = True, progress: bool = True) -> Experiment:  # fmt: skip
+    """Run every algorithm of ``config`` and write ``config.json``, the tables (parquet), figures and ``.rrd``.
+
+    Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations}.parquet``, ``figures/*.png``,
+    ``<algorithm>/iteration_XX/{dataset.parquet,theta.npz,policy.npz}``; recordings go to
+    ``recordings_dir/<algorithm>.rrd`` (default ``out_dir/recordings``).
+    """
+    out_dir = Path(out_dir)
+    recordings_dir = Path(recordings_dir) if recordings_dir is not None else out_dir / "recordings"
+    artifacts.write_text(config.to_json(), out_dir / "config.json")
+    env = HandoverEnv(max_steps=config.max_steps)
+    d0 = initial_dataset(env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk,
+                         seed=config.seed)  # fmt: skip
+    env.close()
+    artifacts.write_parquet(d0, out_dir / "d0.parquet")
+    runs, recordings = {}, {}
+    for algorithm in config.algorithms:
+        observer: Observer = Observer()
+        if config.record:
+            from pistam.record import RerunObserver
+
+            recordings[algorithm] = recordings_dir / f"{algorithm}.rrd"
+            observer = RerunObserver(recordings[algorithm])
+        runs[algorithm] = run(config, algorithm, d0=d0, out_dir=out_dir, observer=observer, progress=progress)
+    tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
+    for name, frame in tables.items():
+        artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+    written = {}
+    if figures:
+        from pistam.figures import write_figures
+
+        written = write_figures(out_dir, tables=tables, runs=runs, config=config)
+    return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written)

@@ -1,0 +1,519 @@
+"""Spatio-temporal affordances: one Gaussian mixture per action (paper Sec. III, IV, V-A).
+
+The signature ``theta`` holds, for every action ``j``, a mixture
+``theta(j) = <pi, mu, Sigma>`` over the state vector, fitted by maximum likelihood
+on the states labelled with that action (Eq. 3). ``log_affordances`` evaluates
+``f_a(s)`` for all actions at once and ``legal_actions`` applies the adaptive
+threshold of Eq. 2 plus epsilon-random legalisation.
+
+Units. Features are standardised with a per-feature ``shift`` (dataset mean) and
+``scale`` (dataset std; 1 for constant features) computed from the whole dataset.
+The mixtures live in standardised units (``means``, ``precisions_cholesky`` are
+exactly sklearn's ``means_`` / ``precisions_cholesky_`` fitted on the standardised
+states), but ``log_affordances`` returns the density in ORIGINAL feature units:
+``log f_a(s) = GaussianMixture.score_samples(z) - sum(log(scale))`` with
+``z = (s - shift) / scale`` (the Jacobian of the standardisation). The Jacobian is
+common to all actions, so it does not change the legal set of Eq. 2.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
+
+import numpy as np
+from sklearn.mixture import GaussianMixture
+
+REASON_NONE = 0
+REASON_AFFORDANCE = 1
+REASON_RANDOM = 2
+REASON_ALL = 3
+REASON_NAMES = ("none", "affordance", "random", "all")
+
+_LOG_2PI = float(np.log(2.0 * np.pi))
+_LOG_2 = float(np.log(2.0))
+_ARRAY_KEYS = ("weights", "means", "precisions_cholesky", "n_components", "n_samples", "shift", "scale")
+_THETA_KEYS = (*_ARRAY_KEYS, "action_names", "feature_names")
+
+
+# ----------------------------------------------------------------------------- fitting
+
+
+class Mixtures(NamedTuple):
+    """Per-class full-covariance mixtures padded to ``K = k_max`` components.
+
+    Shapes: ``weights (C, K)`` (0 for padding and inactive classes),
+    ``means (C, K, D)``, ``precisions_cholesky (C, K, D, D)`` (sklearn convention:
+    precision = P @ P.T; identity for padding), ``n_components (C,)`` (0 for an
+    inactive class), ``n_samples (C,)``.
+    """
+
+    weights: np.ndarray
+    means: np.ndarray
+    precisions_cholesky: np.ndarray
+    n_components: np.ndarray
+    n_samples: np.ndarray
+
+
+def standardisation(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-feature ``(shift, scale)``, each ``(D,)``, from ``x (n, D)``.
+
+    ``shift`` is the mean; ``scale`` the standard deviation, or 1 for a feature
+    that is constant over the whole dataset (so it stays 0 after standardising).
+    """
+    shift = x.mean(axis=0)
+    scale = x.std(axis=0)
+    scale[np.ptp(x, axis=0) == 0] = 1.0
+    return shift, scale
+
+
+def fit_mixtures(
+    z: np.ndarray,
+    labels: np.ndarray,
+    n_classes: int,
+    *,
+    k_max: int,
+    reg_covar: float,
+    min_samples: int,
+    min_samples_per_component: int,
+    rng: np.random.Generator,
+) -> Mixtures:
+    """Fit one mixture per class on standardised data by maximum likelihood (Eq. 3).
+
+    ``z (n, D)`` standardised states, ``labels (n,)`` ints in ``[0, n_classes)``.
+    A class with fewer than ``min_samples`` samples is inactive (all weights 0).
+    A class with exactly one sample (when ``min_samples == 1``) gets a single
+    Gaussian at that point with covariance ``reg_covar * I``. Otherwise the number
+    of components is chosen by BIC over ``1 ... k`` with
+    ``k = max(1, min(k_max, n_class // min_samples_per_component))``, so every
+    component has at least ``min_samples_per_component`` samples on average.
+    ``reg_covar`` is added to the covariance diagonals (standardised units), which
+    keeps features that are binary or constant within a class non-singular.
+    One seed per class is drawn from ``rng`` up front, so class ``j`` gets the same
+    seed whatever happens to the others.
+    """
+    d = z.shape[1]
+    weights = np.zeros((n_classes, k_max))
+    means = np.zeros((n_classes, k_max, d))
+    prec = np.tile(np.eye(d), (n_classes, k_max, 1, 1))
+    n_components = np.zeros(n_classes, dtype=np.int64)
+    n_samples = np.bincount(labels, minlength=n_classes).astype(np.int64)
+    seeds = rng.integers(0, 2**31 - 1, size=n_classes)
+    for j in range(n_classes):
+        zj = z[labels == j]
+        if len(zj) < min_samples or len(zj) == 0:
+            continue
+        if len(zj) == 1:
+            weights[j, 0] = 1.0
+            means[j, 0] = zj[0]
+            prec[j, 0] = np.eye(d) / np.sqrt(reg_covar)
+            n_components[j] = 1
+            continue
+        k_cap = max(1, min(k_max, len(zj) // min_samples_per_component))
+        best, best_bic = None, np.inf
+        for k in range(1, k_cap + 1):
+            gm = GaussianMixture(
+                n_components=k,
+                covariance_type="full",
+                reg_covar=reg_covar,
+                random_state=int(seeds[j]),
+            ).fit(zj)
+            bic = gm.bic(zj)
+            if bic < best_bic:
+                best, best_bic = gm, bic
+        k = best.n_components
+        weights[j, :k] = best.weights_
+        means[j, :k] = best.means_
+        prec[j, :k] = best.precisions_cholesky_
+        n_components[j] = k
+    return Mixtures(weights, means, prec, n_components, n_samples)
+
+
+class _Prepared(NamedTuple):
+    """Precomputed factors for ``mixture_log_density`` (``C`` classes, ``K``, ``D``)."""
+
+    prec_aug: np.ndarray  # (D + 1, C*K*D): [P; -mu @ P] so [z, 1] @ prec_aug = (z - mu) @ P
+    log_norm: np.ndarray  # (C, K): log weight + log det P - D/2 log 2 pi (padding: -1e300)
+    inactive: np.ndarray  # (n_inactive,) indices of classes whose weights are all 0
+
+
+def prepare_mixtures(weights, means, precisions_cholesky) -> _Prepared:
+    """Precompute the per-component constants of ``mixture_log_density``.
+
+    Shapes: ``weights (C, K)``, ``means (C, K, D)``, ``precisions_cholesky (C, K, D, D)``.
+    """
+    c, k, d = means.shape
+    prec_flat = precisions_cholesky.transpose(2, 0, 1, 3).reshape(d, c * k * d)
+    mu_prec = np.einsum("ckd,ckde->cke", means, precisions_cholesky).reshape(1, c * k * d)
+    # A finite floor instead of log(0) = -inf keeps the logsumexp free of inf - inf.
+    log_w = np.log(np.maximum(weights, 1e-300))
+    log_w[weights <= 0] = -1e300
+    log_det = np.log(np.diagonal(precisions_cholesky, axis1=-2, axis2=-1)).sum(-1)
+    return _Prepared(
+        np.ascontiguousarray(np.vstack([prec_flat, -mu_prec])),
+        log_w + log_det - 0.5 * d * _LOG_2PI,
+        np.flatnonzero(~(weights > 0).any(axis=1)),
+    )
+
+
+def mixture_log_density(z: np.ndarray, prepared: _Prepared) -> np.ndarray:
+    """``log sum_k pi_k N(z; mu_k, Sigma_k)`` for all classes at once, ``(n, C)``.
+
+    ``z (n, D)`` in the units the mixtures were fitted in. One matmul over
+    ``(n, C, K, D)`` plus a logsumexp over components (the Gaussian log-density of
+    sklearn's ``_estimate_log_gaussian_prob`` with full covariances); a class whose
+    weights are all 0 gives ``-inf``.
+    """
+    (c, k), n = prepared.log_norm.shape, len(z)
+    z_aug = np.empty((n, z.shape[1] + 1))
+    z_aug[:, :-1] = z
+    z_aug[:, -1] = 1.0
+    y = (z_aug @ prepared.prec_aug).reshape(n * c * k, -1)
+    comp = prepared.log_norm - 0.5 * np.einsum("ij,ij->i", y, y).reshape(n, c, k)
+    # ufunc reductions rather than .max/.sum: the method wrappers cost µs per call here.
+    top = np.maximum.reduce(comp, axis=2, keepdims=True)
+    out = np.log(np.add.reduce(np.exp(comp - top), axis=2)) + top[..., 0]
+    if len(prepared.inactive):
+        out[:, prepared.inactive] = -np.inf
+    return out
+
+
+# ----------------------------------------------------------------------------- theta
+
+
+@dataclass(frozen=True, eq=False)
+class Theta:
+    """Affordance signature theta = <pi, mu, Sigma> per action (Sec. V-A), ``A`` actions.
+
+    ``weights (A, K)``, ``means (A, K, D)`` and ``precisions_cholesky (A, K, D, D)``
+    are in standardised units (see the module docstring); ``n_components (A,)`` is 0
+    for an inactive action; ``n_samples (A,)`` counts the labelled states;
+    ``shift (D,)`` and ``scale (D,)`` standardise a state as ``(s - shift) / scale``.
+    Arrays are stored as read-only copies.
+    """
+
+    weights: np.ndarray
+    means: np.ndarray
+    precisions_cholesky: np.ndarray
+    n_components: np.ndarray
+    n_samples: np.ndarray
+    shift: np.ndarray
+    scale: np.ndarray
+    action_names: tuple[str, ...]
+    feature_names: tuple[str, ...]
+
+    def __post_init__(self):
+        ints = ("n_components", "n_samples")
+        for key in _ARRAY_KEYS:
+            arr = np.array(getattr(self, key), dtype=np.int64 if key in ints else np.float64)
+            arr.setflags(write=False)
+            object.__setattr__(self, key, arr)
+        object.__setattr__(self, "action_names", tuple(str(a) for a in self.action_names))
+        object.__setattr__(self, "feature_names", tuple(str(f) for f in self.feature_names))
+        a, d = len(self.action_names), len(self.feature_names)
+        k = self.weights.shape[1] if self.weights.ndim == 2 else -1
+        shapes = ((a, k), (a, k, d), (a, k, d, d), (a,), (a,), (d,), (d,))
+        for key, shape in zip(_ARRAY_KEYS, shapes, strict=True):
+            if getattr(self, key).shape != shape:
+                raise ValueError(
+                    f"Theta.{key} has shape {getattr(self, key).shape}, expected {shape} "
+                    f"for A={a} action_names, D={d} feature_names, K={k}; fix the arrays "
+                    "or the name tuples so they agree"
+                )
+        if np.any(self.scale <= 0) or not np.all(np.isfinite(self.scale)):
+            raise ValueError("Theta.scale must be finite and > 0; use 1 for constant features")
+
+    @property
+    def n_actions(self) -> int:
+        return len(self.action_names)
+
+    @property
+    def active(self) -> np.ndarray:
+        """``(A,)`` bool: actions with a fitted mixture (others have affordance 0)."""
+        return self.n_components > 0
+
+    @cached_property
+    def _prepared(self) -> _Prepared:
+        p = prepare_mixtures(self.weights, self.means, self.precisions_cholesky)
+        return p._replace(log_norm=p.log_norm - np.log(self.scale).sum())
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write theta to ``path`` as .npz atomically (temp file + ``os.replace``)."""
+        arrays = {key: getattr(self, key) for key in _ARRAY_KEYS}
+        arrays["action_names"] = np.array(self.action_names, dtype=str)
+        arrays["feature_names"] = np.array(self.feature_names, dtype=str)
+        save_npz_atomic(path, arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Theta:
+        """Read a theta written by ``save`` (``allow_pickle=False``)."""
+        with np.load(path, allow_pickle=False) as data:
+            missing = [key for key in _THETA_KEYS if key not in data.files]
+            if missing:
+                raise ValueError(f"{path} is not a saved Theta: missing {missing}; write it with Theta.save")
+            fields = {key: data[key] for key in _THETA_KEYS}
+        fields["action_names"] = tuple(fields["action_names"].tolist())
+        fields["feature_names"] = tuple(fields["feature_names"].tolist())
+        return cls(**fields)
+
+
+def save_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    """Write plain (non-object) arrays to ``path`` as .npz via a temp file and ``os.replace``."""
+    for key, arr in arrays.items():
+        if np.asarray(arr).dtype == object:
+            raise ValueError(f"array {key!r} has dtype object; store strings as a fixed-width str array")
+    path = os.fspath(path)
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".npz.tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def fit_theta(
+    states,
+    actions,
+    *,
+    action_names,
+    feature_names,
+    k_max: int = 3,
+    reg_covar: float = 1e-2,
+    min_samples: int = 2,
+    min_samples_per_component: int = 8,
+    seed: int,
+) -> Theta:
+    """Fit the affordance signature: one mixture per action (Eq. 3).
+
+    ``states (n, D)`` floats, ``actions (n,)`` ints in ``[0, A)`` with
+    ``A = len(action_names)`` and ``D = len(feature_names)``. Standardises with
+    ``standardisation(states)`` and fits with ``fit_mixtures`` (BIC over at most
+    ``k_max`` components, ``reg_covar`` in standardised units, actions with fewer
+    than ``min_samples`` states inactive). ``seed`` seeds a ``numpy.random.Generator``
+    from which sklearn's integer ``random_state`` per action is drawn.
+    """
+    states = np.asarray(states, dtype=np.float64)
+    actions = np.asarray(actions)
+    a, d = len(action_names), len(feature_names)
+    if a < 1 or d < 1:
+        raise ValueError(f"need at least one action and one feature name, got A={a}, D={d}")
+    if states.ndim != 2 or states.shape[1] != d:
+        raise ValueError(f"states must have shape (n, {d}) to match feature_names, got {states.shape}")
+    if actions.shape != (len(states),):
+        raise ValueError(f"actions must have shape ({len(states)},) like states, got {actions.shape}")
+    if len(states) == 0:
+        raise ValueError("cannot fit theta on an empty dataset; collect state-action pairs first")
+    if not np.all(np.isfinite(states)):
+        bad = sorted({feature_names[i] for i in np.nonzero(~np.isfinite(states))[1]})
+        raise ValueError(f"states contain NaN or inf in features {bad}; clean or drop those rows")
+    if not np.issubdtype(actions.dtype, np.integer):
+        raise ValueError(f"actions must be integer action indices, got dtype {actions.dtype}")
+    if actions.min() < 0 or actions.max() >= a:
+        raise ValueError(
+            f"action labels must lie in [0, {a}) (one per action_names), got range [{actions.min()}, {actions.max()}]"
+        )
+    mps = min_samples_per_component
+    if k_max < 1 or min_samples < 1 or mps < 1 or not reg_covar > 0:
+        raise ValueError(
+            "k_max, min_samples, min_samples_per_component must be >= 1 and reg_covar > 0, "
+            f"got {k_max}, {min_samples}, {mps}, {reg_covar}"
+        )
+    shift, scale = standardisation(states)
+    kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
+    mix = fit_mixtures((states - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
+    return Theta(*mix, shift, scale, tuple(action_names), tuple(feature_names))
+
+
+def log_affordances(theta: Theta, states) -> np.ndarray:
+    """``log f_a(s)`` for all actions, ``(n, A)``, or ``(A,)`` for one state ``(D,)``.
+
+    Density in original feature units (module docstring): ``log sum_k pi_k
+    N(z; mu_k, Sigma_k) - sum(log scale)`` with ``z = (s - shift) / scale``. This is
+    the STA function ``f_{E,a}(s, theta)`` used by Eq. 2. Inactive actions give -inf.
+    """
+    s = np.asarray(states, dtype=np.float64)
+    single = s.ndim == 1
+    z = s.reshape(1, -1) if single else s
+    d = len(theta.feature_names)
+    if z.ndim != 2 or z.shape[1] != d:
+        raise ValueError(f"states must have shape ({d},) or (n, {d}) to match theta, got {s.shape}")
+    z = z - theta.shift
+    if not np.isfinite(z).all():
+        raise ValueError("states contain NaN or inf; affordances are undefined there")
+    out = mixture_log_density(z / theta.scale, theta._prepared)
+    return out[0] if single else out
+
+
+def affordances(theta: Theta, states) -> np.ndarray:
+    """``f_a(s) = exp(log_affordances(theta, states))``, ``(n, A)`` or ``(A,)``."""
+    return np.exp(log_affordances(theta, states))
+
+
+# ----------------------------------------------------------------------------- legal actions
+
+
+@dataclass(frozen=True, eq=False)
+class LegalSet:
+    """Legal actions in one state: ``mask (A,)`` bool, ``reason (A,)`` int8 (``REASON_*``),
+    ``log_f (A,)`` the log-affordances used (zeros for the baseline), ``log_threshold``
+    the log of lambda in Eq. 2 (-inf when no threshold applies)."""
+
+    mask: np.ndarray
+    reason: np.ndarray
+    log_f: np.ndarray
+    log_threshold: float
+
+    @property
+    def legal_indices(self) -> np.ndarray:
+        """Indices of the legal actions, ascending, ``(n_legal,)``."""
+        return np.flatnonzero(self.mask)
+
+
+def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator) -> LegalSet:
+    """Legal actions by Eq. 2: ``lambda = 1/2 max_a f_a(s)``, legal iff ``f_a > lambda``.
+
+    ``log_f (A,)`` from ``log_affordances`` (compared in log space:
+    ``log f_a > max log f - log 2``). Every action not legal by affordance is made
+    legal with probability ``epsilon``. ``rng.random(A)`` is drawn for every action on
+    every call, so the random stream advances identically whatever the mask. If all
+    actions are inactive (max is -inf) none is legal by affordance. At least one
+    action is always legal: the argmax is legal by affordance whenever it is finite;
+    if every action is -inf and none was drawn, one action is chosen uniformly with
+    ``rng.integers`` (reason random; this extra draw happens only in that case).
+    """
+    log_f = np.asarray(log_f, dtype=np.float64)
+    if log_f.ndim != 1 or len(log_f) == 0:
+        raise ValueError(f"log_f must be a non-empty 1-D array (A,), got shape {log_f.shape}")
+    if not (log_f < np.inf).all():  # catches NaN and +inf in one pass
+        raise ValueError("log_f contains NaN or +inf; pass log_affordances(theta, state) for one state")
+    if not 0.0 <= epsilon <= 1.0:
+        raise ValueError(f"epsilon must be in [0, 1], got {epsilon}")
+    n = len(log_f)
+    top = float(np.maximum.reduce(log_f))
+    log_threshold = top - _LOG_2 if top > -np.inf else -np.inf
+    by_affordance = log_f > log_threshold  # all False when every action is -inf
+    by_random = (rng.random(n) < epsilon) & ~by_affordance
+    if not (by_affordance.any() or by_random.any()):
+        by_random[rng.integers(n)] = True
+    reason = by_affordance * np.int8(REASON_AFFORDANCE) + by_random * np.int8(REASON_RANDOM)
+    return LegalSet(by_affordance | by_random, reason, log_f, log_threshold)
+
+
+def all_legal(n_actions: int) -> LegalSet:
+    """Baseline without affordances: every action legal, reason ``"all"``."""
+    if n_actions < 1:
+        raise ValueError(f"n_actions must be >= 1, got {n_actions}")
+    return LegalSet(
+        np.ones(n_actions, dtype=bool),
+        np.full(n_actions, REASON_ALL, dtype=np.int8),
+        np.zeros(n_actions),
+        -np.inf,
+    )
+
+
+# ----------------------------------------------------------------------------- maps
+
+
+def phi(maps) -> np.ndarray:
+    """Combine per-action maps ``A_E^j`` ``(A, ...)`` into one map ``A_E`` ``(...)`` (Sec. III).
+
+    Each map is divided by its own maximum, then the pointwise maximum over actions
+    is taken: "where is some action of the handover afforded", in ``[0, 1]``.
+    A map that is 0 everywhere stays 0.
+    """
+    maps = np.asarray(maps, dtype=np.float64)
+    if maps.ndim < 2 or maps.shape[0] == 0:
+        raise ValueError(f"maps must have shape (A, ...) with A >= 1 and a map per action, got {maps.shape}")
+    if not np.isfinite(maps).all() or (maps < 0).any():
+        raise ValueError("maps must be finite and non-negative (affordances, not log-affordances)")
+    peak = maps.reshape(len(maps), -1).max(axis=1)
+    peak = np.where(peak > 0, peak, 1.0).reshape((-1,) + (1,) * (maps.ndim - 1))
+    return (maps / peak).max(axis=0)
+
+
+@dataclass(frozen=True, eq=False)
+class HeatMap:
+    """Affordance of one action over robot base positions.
+
+    ``values (ny, nx)`` affordance ``f_a``, ``log_values (ny, nx)``, ``x (nx,)`` and
+    ``y (ny,)`` cell centres (row ``i`` is ``y[i]``, column ``j`` is ``x[j]``),
+    ``cell`` the cell size in metres, ``extent (xmin, xmax, ymin, ymax)``.
+    """
+
+    values: np.ndarray
+    log_values: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    cell: float
+    extent: tuple[float, float, float, float]
+    action: int
+
+
+def affordance_grid(
+    theta: Theta,
+    action: int,
+    make_states: Callable[[np.ndarray], np.ndarray],
+    *,
+    extent: tuple[float, float, float, float] = (-0.75, 0.10, -0.40, 0.40),
+    cell: float = 0.05,
+) -> HeatMap:
+    """Evaluate ``f_action`` at the centres of ``cell``-sized cells of ``extent``.
+
+    ``make_states(xy (m, 2)) -> (m, D)`` builds the state for a robot base at each
+    ``(x, y)`` (metres relative to the ball). ``extent`` must span a whole number of
+    cells along both axes.
+    """
+    if not 0 <= action < theta.n_actions:
+        raise ValueError(f"action must be in [0, {theta.n_actions}), got {action}")
+    if not cell > 0:
+        raise ValueError(f"cell must be > 0 metres, got {cell}")
+    xmin, xmax, ymin, ymax = (float(v) for v in extent)
+    counts = []
+    for lo, hi, axis in ((xmin, xmax, "x"), (ymin, ymax, "y")):
+        n = (hi - lo) / cell
+        if not (hi > lo and abs(n - round(n)) < 1e-6):
+            raise ValueError(
+                f"extent along {axis} [{lo}, {hi}] must be increasing and a whole number of "
+                f"{cell} m cells (got {n:.4f}); widen or shrink it"
+            )
+        counts.append(round(n))
+    x = xmin + (np.arange(counts[0]) + 0.5) * cell
+    y = ymin + (np.arange(counts[1]) + 0.5) * cell
+    gx, gy = np.meshgrid(x, y)
+    xy = np.column_stack([gx.ravel(), gy.ravel()])
+    states = np.asarray(make_states(xy), dtype=np.float64)
+    d = len(theta.feature_names)
+    if states.shape != (len(xy), d):
+        raise ValueError(f"make_states must return shape ({len(xy)}, {d}), got {states.shape}")
+    log_values = log_affordances(theta, states)[:, action].reshape(len(y), len(x))
+    return HeatMap(np.exp(log_values), log_values, x, y, float(cell), (xmin, xmax, ymin, ymax), int(action))
+
+
+def reference_states(
+    reference, feature_names, x_name: str = "base_x", y_name: str = "base_y"
+) -> Callable[[np.ndarray], np.ndarray]:
+    """A ``make_states`` for ``affordance_grid``: copies ``reference (D,)`` per cell and
+    overwrites the ``x_name`` / ``y_name`` columns with the base position."""
+    reference = np.asarray(reference, dtype=np.float64)
+    names = list(feature_names)
+    if reference.shape != (len(names),):
+        raise ValueError(f"reference must have shape ({len(names)},) like feature_names, got {reference.shape}")
+    for name in (x_name, y_name):
+        if name not in names:
+            raise ValueError(f"feature {name!r} not in feature_names; pass x_name/y_name that exist")
+    ix, iy = names.index(x_name), names.index(y_name)
+
+    def make_states(xy: np.ndarray) -> np.ndarray:
+        states = np.tile(reference, (len(xy), 1))
+        states[:, ix] = xy[:, 0]
+        states[:, iy] = xy[:, 1]
+        return states
+
+    return make_states

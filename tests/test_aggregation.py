@@ -1,0 +1,114 @@
+"""Dataset aggregation with ρ de-duplication (Sec. IV step 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
+from pistam.similarity import near_mask
+
+NAMES = ["x", "y", "z"]
+SCALE = np.array([1.0, 0.5, 2.0])
+
+
+def frame(states, actions, **meta):
+    return pairs_to_frame(np.asarray(states, float), np.asarray(actions), NAMES, **meta)
+
+
+def conflicting_pairs(df):
+    x = df[NAMES].to_numpy()
+    near = near_mask(x, x, scale=SCALE, rho=0.5)
+    np.fill_diagonal(near, False)
+    labels = df["action"].to_numpy()
+    return near & (labels[:, None] != labels[None, :])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_no_two_rows_within_rho_carry_different_labels(seed):
+    rng = np.random.default_rng(seed)
+    # coarse lattice so near duplicates are common
+    d = deduplicate(
+        frame(rng.integers(0, 4, (200, 3)) * SCALE * 0.6, rng.integers(0, 5, 200)),
+        feature_names=NAMES,
+        scale=SCALE,
+        rho=0.5,
+    )
+    assert not conflicting_pairs(d).any()
+    for it in range(5):
+        new = frame(
+            rng.integers(0, 4, (30, 3)) * SCALE * 0.6 + rng.normal(0, 0.05, (30, 3)),
+            rng.integers(0, 5, 30),
+            iteration=it,
+        )
+        d = aggregate(d, new, feature_names=NAMES, scale=SCALE, rho=0.5)
+        assert not conflicting_pairs(d).any()
+        assert d.index.equals(pd.RangeIndex(len(d)))
+
+
+def test_newest_label_wins_and_far_rows_are_kept():
+    old = frame([[0, 0, 0], [10, 0, 0], [0.3, 0, 0]], [1, 2, 3], source="d0")
+    new = frame([[0.2, 0.1, 0.5], [5, 5, 5], [5.1, 5, 5]], [4, 5, 6], source="uct")
+    out = aggregate(old, new, feature_names=NAMES, scale=SCALE, rho=0.5)
+    # old rows 0 and 2 are near new row 0; new row 1 is near later new row 2
+    assert out["action"].tolist() == [2, 4, 6]
+    assert out["source"].tolist() == ["d0", "uct", "uct"]
+    np.testing.assert_array_equal(out.loc[0, NAMES].to_numpy(float), [10, 0, 0])
+
+
+def test_chain_within_new_keeps_only_the_last():
+    new = frame([[0, 0, 0], [0.4, 0, 0], [0.8, 0, 0]], [1, 2, 3])
+    out = aggregate(new.iloc[:0], new, feature_names=NAMES, scale=SCALE, rho=0.5)
+    assert out["action"].tolist() == [3]
+
+
+def test_columns_and_metadata_are_preserved():
+    old = frame([[0, 0, 0], [3, 3, 3]], [1, 2], iteration=0, t=[1, 2])
+    new = frame([[3, 3, 3.1]], [0], iteration=1, t=5)
+    out = aggregate(old, new, feature_names=NAMES, scale=SCALE, rho=0.5)
+    assert list(out.columns) == [*NAMES, "action", "iteration", "t"]
+    assert out["iteration"].tolist() == [0, 1] and out["t"].tolist() == [1, 5]
+    assert out["action"].dtype == np.int64 and out["x"].dtype == np.float64
+    only_old = aggregate(old, new.iloc[:0], feature_names=NAMES, scale=SCALE, rho=0.5)
+    pd.testing.assert_frame_equal(only_old, old)
+
+
+def test_rho_zero_concatenates():
+    old = frame([[0, 0, 0]], [1])
+    out = aggregate(old, old, feature_names=NAMES, scale=SCALE, rho=0.0)
+    assert len(out) == 2
+
+
+def test_pairs_to_frame_shapes_and_metadata():
+    df = pairs_to_frame(np.zeros((4, 3)), np.arange(4), NAMES, h=np.arange(1, 5), s="a")
+    assert list(df.columns) == [*NAMES, "action", "h", "s"]
+    assert df["h"].tolist() == [1, 2, 3, 4] and df["s"].tolist() == ["a"] * 4
+    with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
+        pairs_to_frame(np.zeros((4, 2)), np.arange(4), NAMES)
+    with pytest.raises(ValueError, match="actions"):
+        pairs_to_frame(np.zeros((4, 3)), np.arange(3), NAMES)
+    with pytest.raises(ValueError, match="clash"):
+        pairs_to_frame(np.zeros((4, 3)), np.arange(4), NAMES, x=1)
+    with pytest.raises(ValueError, match="metadata 'h'"):
+        pairs_to_frame(np.zeros((4, 3)), np.arange(4), NAMES, h=[1, 2])
+
+
+def test_missing_columns_are_named():
+    good = frame([[0, 0, 0]], [1])
+    with pytest.raises(KeyError, match=r"dataset lacks columns \['y'\]"):
+        aggregate(good.drop(columns="y"), good, feature_names=NAMES, scale=SCALE, rho=0.5)
+    with pytest.raises(KeyError, match=r"new lacks columns \['action'\]"):
+        aggregate(good, good.drop(columns="action"), feature_names=NAMES, scale=SCALE, rho=0.5)
+    with pytest.raises(ValueError, match="scale"):
+        aggregate(good, good, feature_names=NAMES, scale=np.ones(2), rho=0.5)
+
+
+def test_large_dataset_is_fast_enough():
+    rng = np.random.default_rng(0)
+    names = [f"f{i}" for i in range(40)]
+    big = pairs_to_frame(rng.normal(size=(10_000, 40)), rng.integers(0, 27, 10_000), names)
+    new = pairs_to_frame(big[names].to_numpy()[:400] + 1e-3, np.zeros(400, int), names)
+    out = aggregate(big, new, feature_names=names, scale=np.ones(40), rho=0.5)
+    assert len(out) == 10_000  # the 400 near copies replaced the originals
+    assert (out["action"].to_numpy()[-400:] == 0).all()

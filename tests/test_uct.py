@@ -1,0 +1,302 @@
+"""UCT (Sec. IV step 2, Eq. 1) on tiny deterministic grid walks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from pistam.uct import REASON_NAMES, search, search_rng
+
+
+@dataclass(frozen=True)
+class Legal:
+    """A minimal LegalSetLike."""
+
+    mask: np.ndarray
+    reason: np.ndarray
+    log_f: np.ndarray
+    log_threshold: float
+
+
+def legal_from(mask, reason_code):
+    mask = np.asarray(mask, dtype=bool)
+    reason = np.where(mask, reason_code, 0).astype(np.int8)
+    return Legal(mask, reason, np.zeros(mask.shape), 0.0)
+
+
+class GridWalk:
+    """Integer walk in 2-D: actions stay, +x, −x, +y, −y; reward = closeness to goal.
+
+    Records every (position before, action) stepped. ``terminal`` positions are done.
+    """
+
+    MOVES = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=np.float64)
+    n_actions = 5
+
+    def __init__(self, start=(0, 0), goal=(3, 0), terminal=()):
+        self.pos = np.array(start, dtype=np.float64)
+        self.goal = np.array(goal, dtype=np.float64)
+        self.terminal = {tuple(map(float, p)) for p in terminal}
+        self.log: list[tuple[tuple[float, ...], int]] = []
+
+    def get_state(self):
+        return self.pos.copy()
+
+    def set_state(self, snapshot):
+        self.pos = np.array(snapshot, dtype=np.float64)
+
+    def features(self):
+        return self.pos.copy()
+
+    def reward(self):
+        return float(1.0 / (1.0 + np.abs(self.pos - self.goal).sum()) ** 2)
+
+    def step(self, action):
+        self.log.append((tuple(self.pos), int(action)))
+        self.pos = self.pos + self.MOVES[action]
+        return self.pos.copy(), self.reward(), tuple(self.pos) in self.terminal
+
+
+SCALE = np.ones(2)
+
+
+def all_legal(x):
+    return legal_from(np.ones(5, dtype=bool), 3)
+
+
+def pattern_mask(x):
+    """Deterministic pattern: stay always; ±x on even x; ±y on odd x."""
+    even = int(x[0]) % 2 == 0
+    return np.array([True, even, even, not even, not even])
+
+
+def pattern_legal(x):
+    return legal_from(pattern_mask(x), 1)
+
+
+def epsilon_legal_fn(seed, epsilon=0.3):
+    """The pattern as 'affordance', plus ε-random extra legal actions."""
+    rng = np.random.default_rng(seed)
+
+    def legal_fn(x):
+        base = pattern_mask(x)
+        extra = ~base & (rng.random(5) < epsilon)
+        reason = np.where(base, 1, np.where(extra, 2, 0)).astype(np.int8)
+        return Legal(base | extra, reason, np.zeros(5), 0.0)
+
+    return legal_fn
+
+
+def run(sim, legal_fn, seed=0, **kw):
+    kw.setdefault("horizon", 4)
+    kw.setdefault("scale", SCALE)
+    kw.setdefault("rho", 0.5)
+    return search(sim, legal_fn, np.random.default_rng(seed), **kw)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_finds_the_best_action_at_every_level(seed):
+    sim = GridWalk(start=(0, 0), goal=(4, 0))
+    res = run(sim, all_legal, seed, simulations_per_legal=20, final_exploration=0.0)
+    assert res.n_levels == 4
+    np.testing.assert_array_equal(res.actions, [1, 1, 1, 1])  # +x every time
+    np.testing.assert_array_equal(res.states, [[0, 0], [1, 0], [2, 0], [3, 0]])
+
+
+@pytest.mark.parametrize(("exploration", "final"), [(0.7, None), (0.7, 0.0), (0.3, 2.0)])
+def test_the_chosen_action_maximises_eq_1(exploration, final):
+    sim = GridWalk(start=(0, 0), goal=(4, 0))
+    res = run(
+        sim,
+        all_legal,
+        3,
+        exploration=exploration,
+        final_exploration=final,
+        record_trace=True,
+    )
+    c = exploration if final is None else final
+    for level, value in zip(res.trace, res.values, strict=True):
+        n = level.root_counts
+        score = level.root_values + c * np.sqrt(np.log(n.sum()) / n)
+        assert score[level.chosen_action] == pytest.approx(score.max())
+        assert value == level.root_values[level.chosen_action]
+
+
+def test_never_steps_an_action_illegal_at_the_state_it_was_stepped_from():
+    sim = GridWalk(start=(0, 0), goal=(2, 3))
+    res = run(sim, pattern_legal, 3, simulations_per_legal=6, record_trace=True)
+    assert len(sim.log) == res.n_expanded + res.rollout_steps + res.n_levels
+    for pos, a in sim.log:
+        assert pattern_mask(np.array(pos))[a], (pos, a)
+    assert res.expanded_affordance == res.n_expanded > 0
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_with_epsilon_every_expansion_and_rollout_step_was_legal_there(seed):
+    sim = GridWalk(start=(0, 0), goal=(2, 3))
+    res = run(sim, epsilon_legal_fn(seed), seed, simulations_per_legal=6, record_trace=True)
+    n_exp = n_roll = 0
+    for level in res.trace:
+        legal_of = {n.node: n.legal for n in level.nodes}
+        assert level.nodes[0].legal is level.root_legal
+        for e in level.expansions:
+            parent_legal = legal_of[e.parent]
+            assert parent_legal is not None, "leaves are never expanded"
+            assert parent_legal.mask[e.action]
+            assert e.reason == parent_legal.reason[e.action] in (1, 2)
+        for r in level.rollouts:
+            assert r.masks.shape == (len(r.actions), 5)
+            assert np.all(r.masks[np.arange(len(r.actions)), r.actions])
+            n_roll += len(r.actions)
+        n_exp += len(level.expansions)
+        assert level.root_legal.mask[level.chosen_action]
+    assert n_exp == res.n_expanded and n_roll == res.rollout_steps
+    assert len(sim.log) == res.n_expanded + res.rollout_steps + res.n_levels
+
+
+def test_all_legal_baseline_expands_every_root_action_exactly_once_per_level():
+    sim = GridWalk(start=(0, 0), goal=(3, 1))
+    res = run(sim, all_legal, 5, simulations_per_legal=3, record_trace=True)
+    assert res.n_levels == len(res.trace) == 4
+    for level in res.trace:
+        root_actions = [e.action for e in level.expansions if e.parent == 0]
+        assert sorted(root_actions) == list(range(5))  # |A| first expansions, no more
+        assert level.root_counts.sum() == 5 + 3 * 5  # one per simulation
+        assert np.all(level.root_counts >= 1)
+    assert res.expanded_all == sum(len(lv.expansions) for lv in res.trace)
+    assert res.expanded_affordance == res.expanded_random == 0
+    assert res.expanded == {"affordance": 0, "random": 0, "all": res.expanded_all}
+    assert res.simulations == sum(int(lv.root_counts.sum()) for lv in res.trace)
+
+
+def test_reason_counts_sum_to_the_expansions_in_the_trace():
+    sim = GridWalk()
+    res = run(sim, epsilon_legal_fn(7, 0.5), 7, record_trace=True)
+    by_reason = dict.fromkeys(REASON_NAMES[1:], 0)
+    for level in res.trace:
+        for e in level.expansions:
+            by_reason[REASON_NAMES[e.reason]] += 1
+    assert by_reason == res.expanded
+    assert res.expanded_random > 0 and res.expanded_affordance > 0
+
+
+def test_lookahead_and_rollouts_respect_the_depth_limit():
+    horizon = 4
+    sim = GridWalk(goal=(2, 2))
+    res = run(sim, all_legal, 1, horizon=horizon, record_trace=True)
+    for level in res.trace:
+        limit = horizon - level.level + 1
+        assert level.depth_limit == limit
+        depth_of = {n.node: n.depth for n in level.nodes}
+        assert max(depth_of.values()) <= limit
+        for n in level.nodes:  # nodes at the limit are leaves, asked nothing
+            assert (n.legal is None) == (n.depth == limit)
+        assert len(level.rollouts) == len(level.expansions)
+        for e, r in zip(level.expansions, level.rollouts, strict=True):
+            assert r.node == e.node
+            np.testing.assert_array_equal(r.features[0], e.features)
+            # no done states here: every simulation reaches exactly the limit
+            assert depth_of[r.node] + len(r.actions) == limit
+
+
+def test_rho_identifies_transpositions():
+    sim = GridWalk(goal=(5, 5))
+    res = run(sim, all_legal, 0, horizon=3, simulations_per_legal=10, record_trace=True)
+    level = res.trace[0]
+    assert any(e.transposed for e in level.expansions)
+    at_depth_2 = [n.features for n in level.nodes if n.depth == 2]
+    # the positions two moves away: 13 distinct ones, each a single node
+    assert len(at_depth_2) == len({tuple(f) for f in at_depth_2}) <= 13
+
+
+def _strip(res):
+    return {k: v for k, v in vars(res).items() if k not in ("seconds", "trace")}
+
+
+def _same_trace(a, b):
+    assert len(a) == len(b)
+    for la, lb in zip(a, b, strict=True):
+        assert la.chosen_action == lb.chosen_action
+        np.testing.assert_array_equal(la.root_counts, lb.root_counts)
+        np.testing.assert_array_equal(la.root_values, lb.root_values)
+        assert [(e.node, e.parent, e.action) for e in la.expansions] == [
+            (e.node, e.parent, e.action) for e in lb.expansions
+        ]
+        for ra, rb in zip(la.rollouts, lb.rollouts, strict=True):
+            np.testing.assert_array_equal(ra.features, rb.features)
+            np.testing.assert_array_equal(ra.masks, rb.masks)
+
+
+def test_same_seed_same_result_and_trace():
+    results = [run(GridWalk(goal=(2, 3)), epsilon_legal_fn(11), 11, record_trace=True) for _ in range(2)]
+    a, b = (_strip(r) for r in results)
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    _same_trace(results[0].trace, results[1].trace)
+
+
+def test_different_seeds_can_differ():
+    traces = {
+        tuple(len(lv.expansions) for lv in run(GridWalk(goal=(2, 3)), epsilon_legal_fn(s), s, record_trace=True).trace)
+        + tuple(run(GridWalk(goal=(2, 3)), epsilon_legal_fn(s), s, record_trace=True).trace[0].rollouts[0].actions)
+        for s in range(6)
+    }
+    assert len(traces) > 1
+
+
+def test_simulator_is_left_at_the_original_state():
+    sim = GridWalk(start=(1, -2))
+    before = sim.get_state()
+    res = run(sim, all_legal, 0)
+    np.testing.assert_array_equal(sim.get_state(), before)
+    np.testing.assert_array_equal(res.states[0], before)
+
+
+def test_done_in_the_real_step_stops_the_search():
+    sim = GridWalk(start=(0, 0), goal=(1, 0), terminal=[(1, 0)])
+    res = run(sim, all_legal, 0, simulations_per_legal=10, final_exploration=0.0)
+    assert res.done and res.n_levels == 1
+    assert res.actions.tolist() == [1] and res.states.shape == (1, 2)
+
+
+def test_done_in_the_tree_ends_the_simulation_there():
+    sim = GridWalk(start=(0, 0), goal=(1, 0), terminal=[(1, 0), (-1, 0)])
+    res = run(sim, all_legal, 0, horizon=3, record_trace=True)
+    for level in res.trace:
+        done_nodes = {e.node for e in level.expansions if e.done}
+        assert done_nodes
+        assert not any(e.parent in done_nodes for e in level.expansions)
+        for e, r in zip(level.expansions, level.rollouts, strict=True):
+            if e.done:
+                assert len(r.actions) == 0 and r.reward == e.reward
+        for r in level.rollouts:  # a rollout stops at the first terminal state
+            terminal = [tuple(f) in sim.terminal for f in r.features[1:-1]]
+            assert not any(terminal)
+
+
+def test_search_rng_depends_only_on_its_coordinates():
+    a = search_rng(1, 2, 3).random(4)
+    np.testing.assert_array_equal(a, search_rng(1, 2, 3).random(4))
+    assert not np.array_equal(a, search_rng(1, 2, 4).random(4))
+    assert not np.array_equal(a, search_rng(1, 3, 2).random(4))
+    with pytest.raises(ValueError, match="non-negative integer"):
+        search_rng(-1, 0, 0)
+
+
+def test_errors_name_the_problem():
+    sim = GridWalk()
+    with pytest.raises(ValueError, match="no action legal"):
+        run(sim, lambda x: legal_from(np.zeros(5, bool), 1), 0)
+    with pytest.raises(ValueError, match="shape"):
+        run(sim, lambda x: legal_from(np.ones(4, bool), 3), 0)
+    with pytest.raises(ValueError, match="reason"):
+        run(sim, lambda x: legal_from(np.ones(5, bool), 0), 0)
+    with pytest.raises(ValueError, match="horizon"):
+        run(sim, all_legal, 0, horizon=0)
+    with pytest.raises(ValueError, match="scale"):
+        run(sim, all_legal, 0, scale=np.array([1.0, 0.0]))
+    with pytest.raises(ValueError, match="exploration"):
+        run(sim, all_legal, 0, exploration=-1.0)
