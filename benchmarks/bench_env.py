@@ -48,9 +48,13 @@ def main() -> None:
 
     print(f"model: nq={model.nq} nv={model.nv} nu={model.nu}, {env.n_substeps} substeps of {model.opt.timestep} s")
     print(f"env.step          {args.steps / env_seconds:9.0f} steps/s  ({1e3 * env_seconds / args.steps:.3f} ms)")
-    print(f"raw mj_step x{env.n_substeps}    {args.steps / physics_seconds:9.0f} steps/s  "
-          f"({1e3 * physics_seconds / args.steps:.3f} ms)")  # fmt: skip
-    print(f"env.set_state     {args.steps / restore_seconds:9.0f} /s       ({1e6 * restore_seconds / args.steps:.1f} µs)")
+    print(
+        f"raw mj_step x{env.n_substeps}    {args.steps / physics_seconds:9.0f} steps/s  "
+        f"({1e3 * physics_seconds / args.steps:.3f} ms)"
+    )
+    print(
+        f"env.set_state     {args.steps / restore_seconds:9.0f} /s       ({1e6 * restore_seconds / args.steps:.1f} µs)"
+    )
     print(f"ratio env/raw time: {env_seconds / physics_seconds:.2f}")
 
 

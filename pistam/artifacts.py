@@ -12,6 +12,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 
@@ -29,6 +30,15 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def save_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    """Write plain (non-object) arrays to ``path`` as .npz, atomically; object arrays are refused."""
+    for key, arr in arrays.items():
+        if np.asarray(arr).dtype == object:
+            raise ValueError(f"array {key!r} has dtype object; store strings as a fixed-width str array")
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, **arrays)
 
 
 def write_parquet(frame: pd.DataFrame, path: str | os.PathLike) -> None:

@@ -14,14 +14,17 @@ def _demo(args: argparse.Namespace) -> int:
 
     env = gym.make("pistam/Handover-v0").unwrapped
     obs, _ = env.reset(seed=args.seed)
-    total, steps = 0.0, 0
-    for steps in range(1, env.max_steps + 1):
+    rewards = []
+    while True:
         obs, reward, terminated, truncated, info = env.step(scripted_action(obs))
-        total += reward
+        rewards.append(reward)
         if terminated or truncated:
             break
-    print(f"scripted handover, seed {args.seed}: {steps} steps, success={info['success']}, "
-          f"mean reward {total / steps:.3f}")  # fmt: skip
+    steps, total = len(rewards), sum(rewards)
+    print(
+        f"scripted handover, seed {args.seed}: {steps} steps, success={info['success']}, "
+        f"mean reward {total / steps:.3f}"
+    )
     return 0 if info["success"] else 1
 
 

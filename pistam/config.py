@@ -68,8 +68,17 @@ class Config:
             if not ok:
                 raise ValueError(f"{name} must be {rule}, got {getattr(self, name)!r}")
 
-        for name in ("iterations", "rollin_steps", "horizon", "simulations_per_legal", "d0_per_action",
-                     "trials", "trial_steps", "k_max", "max_steps"):  # fmt: skip
+        for name in (
+            "iterations",
+            "rollin_steps",
+            "horizon",
+            "simulations_per_legal",
+            "d0_per_action",
+            "trials",
+            "trial_steps",
+            "k_max",
+            "max_steps",
+        ):
             value = getattr(self, name)
             need(isinstance(value, int) and not isinstance(value, bool) and value >= 1, name, "an int >= 1")
         need(isinstance(self.d0_walk, int) and self.d0_walk >= 0, "d0_walk", "an int >= 0")
@@ -90,8 +99,16 @@ class Config:
     @classmethod
     def quick(cls, **overrides: Any) -> Config:
         """A configuration small enough for tests: a few seconds per algorithm."""
-        settings = dict(iterations=2, rollin_steps=3, horizon=2, simulations_per_legal=1, d0_per_action=4,
-                        d0_walk=4, trials=2, trial_steps=15)  # fmt: skip
+        settings = dict(
+            iterations=2,
+            rollin_steps=3,
+            horizon=2,
+            simulations_per_legal=1,
+            d0_per_action=4,
+            d0_walk=4,
+            trials=2,
+            trial_steps=15,
+        )
         settings.update(overrides)
         return cls(**settings)
 

@@ -21,8 +21,9 @@ NO_EYE_CONTACT_ACTIONS: tuple[int, ...] = (*HEAD_ACTIONS, NULL_ACTION)
 """The actions the eye-contact prior allows while the human is not looking at the robot."""
 
 
-def random_states(env: HandoverEnv, n: int, *, walk: int, rng: np.random.Generator,
-                  attention: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+def random_states(
+    env: HandoverEnv, n: int, *, walk: int, rng: np.random.Generator, attention: np.ndarray | None = None
+) -> np.ndarray:
     """(n, D) states: Δ starts (seeded from ``rng``) each followed by 0…walk uniformly random actions.
 
     ``attention`` (n,) bool optionally fixes each start's attention bit (the process then runs on).

@@ -36,9 +36,17 @@ def greedy(policy) -> Callable[[np.ndarray], int]:
     return act
 
 
-def run_trial(env: HandoverEnv, act: Callable[[np.ndarray], int], *, seed: int, steps: int,
-              observer: Observer | None = None, algorithm: str = "", iteration: int = 0,
-              trial: int = 0) -> Trial:  # fmt: skip
+def run_trial(
+    env: HandoverEnv,
+    act: Callable[[np.ndarray], int],
+    *,
+    seed: int,
+    steps: int,
+    observer: Observer | None = None,
+    algorithm: str = "",
+    iteration: int = 0,
+    trial: int = 0,
+) -> Trial:
     """Run ``act`` from the Δ start of ``seed`` for at most ``steps`` steps."""
     observer = observer or Observer()
     obs, _ = env.reset(seed=seed)
@@ -50,24 +58,46 @@ def run_trial(env: HandoverEnv, act: Callable[[np.ndarray], int], *, seed: int, 
         states.append(obs)
         rewards.append(reward)
         frames = {c: env.render_camera(c) for c in CAMERAS} if observer.wants_frames else None
-        observer.trial_step(algorithm=algorithm, iteration=iteration, trial=trial, step=step, features=obs,
-                            action=action, reward=reward, env=env, frames=frames)  # fmt: skip
+        observer.trial_step(
+            algorithm=algorithm,
+            iteration=iteration,
+            trial=trial,
+            step=step,
+            features=obs,
+            action=action,
+            reward=reward,
+            env=env,
+            frames=frames,
+        )
         if terminated or truncated:
             success = bool(info["success"])
             break
     r = np.array(rewards)
     padded = r.sum() + (steps - len(r)) * (1.0 if success else r[-1])
-    result = Trial(seed=seed, mean_reward=float(padded / steps), success=success, steps_taken=len(r),
-                   rewards=r, states=np.array(states))  # fmt: skip
+    result = Trial(
+        seed=seed,
+        mean_reward=float(padded / steps),
+        success=success,
+        steps_taken=len(r),
+        rewards=r,
+        states=np.array(states),
+    )
     observer.trial_done(algorithm=algorithm, iteration=iteration, trial=trial, result=result)
     return result
 
 
-def evaluate(env: HandoverEnv, act: Callable[[np.ndarray], int], *, seeds: Sequence[int], steps: int,
-             observer: Observer | None = None, algorithm: str = "", iteration: int = 0) -> list[Trial]:  # fmt: skip
+def evaluate(
+    env: HandoverEnv,
+    act: Callable[[np.ndarray], int],
+    *,
+    seeds: Sequence[int],
+    steps: int,
+    observer: Observer | None = None,
+    algorithm: str = "",
+    iteration: int = 0,
+) -> list[Trial]:
     """One trial per seed (the same seeds for every algorithm and iteration)."""
     return [
-        run_trial(env, act, seed=s, steps=steps, observer=observer, algorithm=algorithm, iteration=iteration,
-                  trial=k)  # fmt: skip
+        run_trial(env, act, seed=s, steps=steps, observer=observer, algorithm=algorithm, iteration=iteration, trial=k)
         for k, s in enumerate(seeds)
     ]

@@ -25,19 +25,30 @@ class Observer:
     def iteration_started(self, *, algorithm: str, iteration: int) -> None:
         """Iteration i of Algorithm 1 begins (0 is the fit on D0)."""
 
-    def rollin_step(self, *, algorithm: str, iteration: int, t: int, features: np.ndarray, action: int,
-                    reward: float) -> None:  # fmt: skip
+    def rollin_step(
+        self, *, algorithm: str, iteration: int, t: int, features: np.ndarray, action: int, reward: float
+    ) -> None:
         """The roll-in executed π̃_{i-1} at s_{t-1} and reached s_t = ``features``."""
 
     def search_done(self, *, algorithm: str, iteration: int, t: int, result: Any) -> None:
         """UCT at s_t finished; ``result`` is a ``pistam.uct.SearchResult`` (with a trace if wanted)."""
 
-    def model_fitted(self, *, algorithm: str, iteration: int, theta: Any, policy: Any, dataset: Any,
-                     env: Any) -> None:  # fmt: skip
+    def model_fitted(self, *, algorithm: str, iteration: int, theta: Any, policy: Any, dataset: Any, env: Any) -> None:
         """π_i and θ_i were fitted on the aggregated dataset (``env`` for heat-map reference states)."""
 
-    def trial_step(self, *, algorithm: str, iteration: int, trial: int, step: int, features: np.ndarray,
-                   action: int, reward: float, env: Any, frames: dict[str, np.ndarray] | None) -> None:  # fmt: skip
+    def trial_step(
+        self,
+        *,
+        algorithm: str,
+        iteration: int,
+        trial: int,
+        step: int,
+        features: np.ndarray,
+        action: int,
+        reward: float,
+        env: Any,
+        frames: dict[str, np.ndarray] | None,
+    ) -> None:
         """One step of an evaluation trial of π_i (``frames``: camera name → RGB image, if wanted)."""
 
     def trial_done(self, *, algorithm: str, iteration: int, trial: int, result: Any) -> None:
@@ -48,4 +59,3 @@ class Observer:
 
     def run_done(self, *, algorithm: str) -> None:
         """The run of ``algorithm`` is over (flush and close recordings here)."""
-

@@ -28,8 +28,14 @@ class Experiment:
     figures: dict[str, Path]
 
 
-def reproduce(config: Config, out_dir: str | Path, *, recordings_dir: str | Path | None = None,
-              figures: bool = True, progress: bool = True) -> Experiment:  # fmt: skip
+def reproduce(
+    config: Config,
+    out_dir: str | Path,
+    *,
+    recordings_dir: str | Path | None = None,
+    figures: bool = True,
+    progress: bool = True,
+) -> Experiment:
     """Run every algorithm of ``config`` and write ``config.json``, the tables (parquet), figures and ``.rrd``.
 
     Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations}.parquet``, ``figures/*.png``,
@@ -40,8 +46,9 @@ def reproduce(config: Config, out_dir: str | Path, *, recordings_dir: str | Path
     recordings_dir = Path(recordings_dir) if recordings_dir is not None else out_dir / "recordings"
     artifacts.write_text(config.to_json(), out_dir / "config.json")
     env = HandoverEnv(max_steps=config.max_steps)
-    d0 = initial_dataset(env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk,
-                         seed=config.seed)  # fmt: skip
+    d0 = initial_dataset(
+        env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
+    )
     env.close()
     artifacts.write_parquet(d0, out_dir / "d0.parquet")
     runs, recordings = {}, {}

@@ -65,22 +65,112 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[G
     """π_i (GMM classifier) and θ_i (Eq. 3) on the aggregated dataset."""
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     y = dataset["action"].to_numpy(dtype=np.int64)
-    policy = GMMPolicy(k_max=config.k_max, reg_covar=config.reg_covar,
-                       random_state=_seed(config.seed, iteration, 1)).fit(x, y)  # fmt: skip
-    theta = fit_theta(x, y, action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, k_max=config.k_max,
-                      reg_covar=config.reg_covar, seed=_seed(config.seed, iteration, 2))  # fmt: skip
+    policy = GMMPolicy(
+        k_max=config.k_max, reg_covar=config.reg_covar, random_state=_seed(config.seed, iteration, 1)
+    ).fit(x, y)
+    theta = fit_theta(
+        x,
+        y,
+        action_names=ACTION_NAMES,
+        feature_names=FEATURE_NAMES,
+        k_max=config.k_max,
+        reg_covar=config.reg_covar,
+        seed=_seed(config.seed, iteration, 2),
+    )
     return policy, theta
 
 
 def _search_row(algorithm: str, iteration: int, t: int, result: SearchResult) -> dict:
-    return dict(algorithm=algorithm, iteration=iteration, t=t, expanded_affordance=result.expanded_affordance,
-                expanded_random=result.expanded_random, expanded_all=result.expanded_all,
-                expanded=result.n_expanded, rollout_steps=result.rollout_steps, simulations=result.simulations,
-                levels=result.n_levels, seconds=result.seconds)  # fmt: skip
+    return dict(
+        algorithm=algorithm,
+        iteration=iteration,
+        t=t,
+        expanded_affordance=result.expanded_affordance,
+        expanded_random=result.expanded_random,
+        expanded_all=result.expanded_all,
+        expanded=result.n_expanded,
+        rollout_steps=result.rollout_steps,
+        simulations=result.simulations,
+        levels=result.n_levels,
+        seconds=result.seconds,
+    )
 
 
-def run(config: Config, algorithm: str, *, d0: pd.DataFrame | None = None, out_dir: str | Path | None = None,
-        observer: Observer | None = None, progress: bool = True) -> RunResult:  # fmt: skip
+def improve(
+    env: HandoverEnv,
+    dataset: pd.DataFrame,
+    policy: GMMPolicy,
+    theta: Theta,
+    config: Config,
+    algorithm: str,
+    iteration: int,
+    observer: Observer,
+    progress: bool = False,
+) -> tuple[pd.DataFrame, list]:
+    """Lines 1–3 of Algorithm 1 for one iteration: roll in π̃_{i-1}, search at every s_t, aggregate.
+
+    Returns the aggregated dataset and one statistics row per search.
+    """
+    i, sim = iteration, HandoverSimulator(env)
+    everyone_legal = all_legal(N_ACTIONS)
+    rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
+    obs, _ = env.reset(seed=_seed(config.seed, i, 0))
+    rows = []
+    for t in tqdm(
+        range(1, config.rollin_steps + 1), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress
+    ):
+        proba = policy.predict_proba(obs[None, :])[0]
+        action = int(policy.classes_[rollin_rng.choice(len(proba), p=proba)])
+        obs, reward, terminated, truncated, _ = env.step(action)
+        observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
+        if terminated or truncated:
+            obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
+        rng = search_rng(config.seed, i, t)
+        if algorithm == "pistam":
+
+            def legal_fn(x, rng=rng):
+                return legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng)
+        else:
+
+            def legal_fn(x):
+                return everyone_legal
+
+        result = search(
+            sim,
+            legal_fn,
+            rng,
+            horizon=config.horizon,
+            exploration=config.exploration,
+            simulations_per_legal=config.simulations_per_legal,
+            scale=FEATURE_SCALE,
+            rho=config.rho,
+            final_exploration=config.final_exploration,
+            record_trace=observer.wants_trace,
+        )
+        observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
+        rows.append(_search_row(algorithm, i, t, result))
+        new = pairs_to_frame(
+            result.states,
+            result.actions,
+            FEATURE_NAMES,
+            source="uct",
+            iteration=i,
+            t=t,
+            h=np.arange(1, len(result.actions) + 1),
+        )
+        dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+    return dataset, rows
+
+
+def run(
+    config: Config,
+    algorithm: str,
+    *,
+    d0: pd.DataFrame | None = None,
+    out_dir: str | Path | None = None,
+    observer: Observer | None = None,
+    progress: bool = True,
+) -> RunResult:
     """Algorithm 1 with ``algorithm="pistam"`` (legal actions from θ, Eq. 2) or ``"baseline"`` (all legal).
 
     ``d0`` defaults to ``initial_dataset`` of the config (pass it to share one D0 between algorithms).
@@ -90,83 +180,97 @@ def run(config: Config, algorithm: str, *, d0: pd.DataFrame | None = None, out_d
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     observer = observer or Observer()
     env = HandoverEnv(max_steps=config.max_steps)
-    sim = HandoverSimulator(env)
+    HandoverSimulator(env)
     if d0 is None:
-        d0 = initial_dataset(env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk,
-                             seed=config.seed)  # fmt: skip
+        d0 = initial_dataset(
+            env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
+        )
     folder = None if out_dir is None else Path(out_dir) / algorithm
     trial_seeds = [config.trial_seed + k for k in range(config.trials)]
-    everyone_legal = all_legal(N_ACTIONS)
     observer.run_started(algorithm=algorithm, config=config, env=env)
 
     trials, searches, iterations = [], [], []
     dataset = d0.reset_index(drop=True)
+    policy, theta = None, None
     for i in range(config.iterations + 1):
         observer.iteration_started(algorithm=algorithm, iteration=i)
         started = time.perf_counter()
         iteration_searches = []
         if i > 0:
-            rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
-            obs, _ = env.reset(seed=_seed(config.seed, i, 0))
-            steps = tqdm(range(1, config.rollin_steps + 1), desc=f"{algorithm} iteration {i}", leave=False,
-                         disable=not progress)  # fmt: skip
-            for t in steps:
-                proba = policy.predict_proba(obs[None, :])[0]
-                action = int(policy.classes_[rollin_rng.choice(len(proba), p=proba)])
-                obs, reward, terminated, truncated, _ = env.step(action)
-                observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action,
-                                     reward=reward)  # fmt: skip
-                if terminated or truncated:
-                    obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
-                rng = search_rng(config.seed, i, t)
-                if algorithm == "pistam":
-                    def legal_fn(x, theta=theta, rng=rng):
-                        return legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng)
-                else:
-                    def legal_fn(x):
-                        return everyone_legal
-                result = search(sim, legal_fn, rng, horizon=config.horizon, exploration=config.exploration,
-                                simulations_per_legal=config.simulations_per_legal, scale=FEATURE_SCALE,
-                                rho=config.rho, final_exploration=config.final_exploration,
-                                record_trace=observer.wants_trace)  # fmt: skip
-                observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
-                iteration_searches.append(_search_row(algorithm, i, t, result))
-                new = pairs_to_frame(result.states, result.actions, FEATURE_NAMES, source="uct", iteration=i, t=t,
-                                     h=np.arange(1, len(result.actions) + 1))  # fmt: skip
-                dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+            dataset, iteration_searches = improve(env, dataset, policy, theta, config, algorithm, i, observer, progress)
         searched = time.perf_counter()
         policy, theta = fit_models(dataset, config, i)
         fitted = time.perf_counter()
-        observer.model_fitted(algorithm=algorithm, iteration=i, theta=theta, policy=policy, dataset=dataset,
-                              env=env)  # fmt: skip
-        results = evaluate(env, greedy(policy), seeds=trial_seeds, steps=config.trial_steps, observer=observer,
-                           algorithm=algorithm, iteration=i)  # fmt: skip
+        observer.model_fitted(algorithm=algorithm, iteration=i, theta=theta, policy=policy, dataset=dataset, env=env)
+        results = evaluate(
+            env,
+            greedy(policy),
+            seeds=trial_seeds,
+            steps=config.trial_steps,
+            observer=observer,
+            algorithm=algorithm,
+            iteration=i,
+        )
         evaluated = time.perf_counter()
         if folder is not None:
             artifacts.write_iteration(folder / f"iteration_{i:02d}", dataset=dataset, theta=theta, policy=policy)
         rewards = np.array([r.mean_reward for r in results])
-        trials += [dict(algorithm=algorithm, iteration=i, trial=k, seed=r.seed, mean_reward=r.mean_reward,
-                        success=r.success, steps_taken=r.steps_taken) for k, r in enumerate(results)]  # fmt: skip
+        trials += [
+            dict(
+                algorithm=algorithm,
+                iteration=i,
+                trial=k,
+                seed=r.seed,
+                mean_reward=r.mean_reward,
+                success=r.success,
+                steps_taken=r.steps_taken,
+            )
+            for k, r in enumerate(results)
+        ]
         searches += iteration_searches
         summary = dict(
-            algorithm=algorithm, iteration=i, dataset_size=len(dataset),
-            rollin_search_seconds=searched - started, fit_seconds=fitted - searched,
-            iteration_seconds=fitted - started, eval_seconds=evaluated - fitted,
-            reward_mean=float(rewards.mean()), reward_std=float(rewards.std()),
+            algorithm=algorithm,
+            iteration=i,
+            dataset_size=len(dataset),
+            rollin_search_seconds=searched - started,
+            fit_seconds=fitted - searched,
+            iteration_seconds=fitted - started,
+            eval_seconds=evaluated - fitted,
+            reward_mean=float(rewards.mean()),
+            reward_std=float(rewards.std()),
             success_rate=float(np.mean([r.success for r in results])),
-            **{f"expanded_{k}": int(sum(s[f"expanded_{k}"] for s in iteration_searches))
-               for k in ("affordance", "random", "all")},
+            **{
+                f"expanded_{k}": int(sum(s[f"expanded_{k}"] for s in iteration_searches))
+                for k in ("affordance", "random", "all")
+            },
             expanded=int(sum(s["expanded"] for s in iteration_searches)),
             rollout_steps=int(sum(s["rollout_steps"] for s in iteration_searches)),
-        )  # fmt: skip
+        )
         iterations.append(summary)
         observer.iteration_done(algorithm=algorithm, iteration=i, summary=summary)
     observer.run_done(algorithm=algorithm)
     env.close()
-    return RunResult(algorithm=algorithm, policy=policy, theta=theta, dataset=dataset,
-                     trials=pd.DataFrame(trials), searches=pd.DataFrame(searches, columns=SEARCH_COLUMNS),
-                     iterations=pd.DataFrame(iterations))  # fmt: skip
+    return RunResult(
+        algorithm=algorithm,
+        policy=policy,
+        theta=theta,
+        dataset=dataset,
+        trials=pd.DataFrame(trials),
+        searches=pd.DataFrame(searches, columns=SEARCH_COLUMNS),
+        iterations=pd.DataFrame(iterations),
+    )
 
 
-SEARCH_COLUMNS = ["algorithm", "iteration", "t", "expanded_affordance", "expanded_random", "expanded_all",
-                  "expanded", "rollout_steps", "simulations", "levels", "seconds"]  # fmt: skip
+SEARCH_COLUMNS = [
+    "algorithm",
+    "iteration",
+    "t",
+    "expanded_affordance",
+    "expanded_random",
+    "expanded_all",
+    "expanded",
+    "rollout_steps",
+    "simulations",
+    "levels",
+    "seconds",
+]

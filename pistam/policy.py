@@ -14,13 +14,8 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from pistam.sta import (
-    fit_mixtures,
-    mixture_log_density,
-    prepare_mixtures,
-    save_npz_atomic,
-    standardisation,
-)
+from pistam.artifacts import save_npz_atomic
+from pistam.mixture import fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 
 _ARRAYS = (
     "classes_",

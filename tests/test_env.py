@@ -65,8 +65,8 @@ def test_reset_options_fix_the_start(env):
 
 def test_same_seed_same_episode():
     a, b = HandoverEnv(), HandoverEnv()
-    oa, _ = a.reset(seed=11)
-    ob, _ = b.reset(seed=11)
+    _oa, _ = a.reset(seed=11)
+    _ob, _ = b.reset(seed=11)
     for act in np.random.default_rng(0).integers(N_ACTIONS, size=30):
         ra, rb = a.step(int(act)), b.step(int(act))
         assert np.array_equal(ra[0], rb[0]) and ra[1] == rb[1]
@@ -160,7 +160,7 @@ def test_no_handover_while_the_human_looks_away(env):
     obs, _ = env.reset(seed=0, options={"attention": False})
     for _ in range(60):  # the scripted reach, then keep closing the hand around the ball
         a = scripted_action(obs, wait_for_eye_contact=False)
-        obs, reward, terminated, *_ = env.step(a)
+        obs, _reward, terminated, *_ = env.step(a)
         assert not terminated and obs[F["attention"]] == 0.0
     assert not env.success
     assert min(obs[F["lhand_ball_dist"]], obs[F["rhand_ball_dist"]]) < GRASP_RADIUS  # it did reach

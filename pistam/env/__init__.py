@@ -5,7 +5,17 @@ from pistam.env.features import FEATURE_INDEX, FEATURE_NAMES, FEATURE_SCALE, N_F
 from pistam.env.handover import AttentionProcess, HandoverEnv, HandoverSnapshot
 
 __all__ = [
-    "ACTIONS", "ACTION_LABELS", "ACTION_NAMES", "N_ACTIONS", "NULL_ACTION", "action_index",
-    "FEATURE_INDEX", "FEATURE_NAMES", "FEATURE_SCALE", "N_FEATURES",
-    "AttentionProcess", "HandoverEnv", "HandoverSnapshot",
-]  # fmt: skip
+    "ACTIONS",
+    "ACTION_LABELS",
+    "ACTION_NAMES",
+    "FEATURE_INDEX",
+    "FEATURE_NAMES",
+    "FEATURE_SCALE",
+    "NULL_ACTION",
+    "N_ACTIONS",
+    "N_FEATURES",
+    "AttentionProcess",
+    "HandoverEnv",
+    "HandoverSnapshot",
+    "action_index",
+]

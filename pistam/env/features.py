@@ -44,13 +44,33 @@ def _hand(side: str) -> list[str]:
 
 
 FEATURE_NAMES: tuple[str, ...] = (
-    "head_x", "head_y", "head_z", "head_yaw", "head_pitch",
-    *_hand("l"), *_hand("r"), "lhand_closed", "rhand_closed",
-    "ball_x", "ball_y", "ball_z", "ball_dist", "ball_bearing", "lhand_ball_dist", "rhand_ball_dist",
-    "top_u", "top_v", "top_visible", "bottom_u", "bottom_v", "bottom_visible",
+    "head_x",
+    "head_y",
+    "head_z",
+    "head_yaw",
+    "head_pitch",
+    *_hand("l"),
+    *_hand("r"),
+    "lhand_closed",
+    "rhand_closed",
+    "ball_x",
+    "ball_y",
+    "ball_z",
+    "ball_dist",
+    "ball_bearing",
+    "lhand_ball_dist",
+    "rhand_ball_dist",
+    "top_u",
+    "top_v",
+    "top_visible",
+    "bottom_u",
+    "bottom_v",
+    "bottom_visible",
     "attention",
-    "base_x", "base_y", "base_yaw",
-)  # fmt: skip
+    "base_x",
+    "base_y",
+    "base_yaw",
+)
 N_FEATURES = len(FEATURE_NAMES)
 FEATURE_INDEX = {name: i for i, name in enumerate(FEATURE_NAMES)}
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import mujoco
@@ -90,7 +90,7 @@ class HandoverEnv(gym.Env):
     handover and is truncated after ``max_steps`` steps.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -156,8 +156,12 @@ class HandoverEnv(gym.Env):
         if unknown:
             raise ValueError(f"unknown reset options {sorted(unknown)}; use distance, lateral, heading, attention")
         rng = self.np_random
-        draws = (rng.uniform(*START_DISTANCE), rng.uniform(-START_LATERAL, START_LATERAL),
-                 rng.uniform(-START_HEADING, START_HEADING), rng.random())  # fmt: skip
+        draws = (
+            rng.uniform(*START_DISTANCE),
+            rng.uniform(-START_LATERAL, START_LATERAL),
+            rng.uniform(-START_HEADING, START_HEADING),
+            rng.random(),
+        )
         distance = float(options.get("distance", draws[0]))
         lateral = float(options.get("lateral", draws[1]))
         heading = float(options.get("heading", draws[2]))
@@ -180,7 +184,7 @@ class HandoverEnv(gym.Env):
         ball_adr = m.joint("ball").qposadr[0]
         d.qpos[ball_adr : ball_adr + 3] = BALL_HOME
         d.qpos[ball_adr + 3 : ball_adr + 7] = (1.0, 0.0, 0.0, 0.0)
-        for name, adr in self._act.items():  # position targets = current joint positions
+        for _name, adr in self._act.items():  # position targets = current joint positions
             d.ctrl[adr] = d.qpos[m.jnt_qposadr[m.actuator_trnid[adr, 0]]]
         d.eq_active[self._eq["human_grip"]] = 1
         d.eq_active[self._eq["l_grip"]] = 0
@@ -242,9 +246,10 @@ class HandoverEnv(gym.Env):
         f = features
         dist = min(f[FEATURE_INDEX["lhand_ball_dist"]], f[FEATURE_INDEX["rhand_ball_dist"]])
         centring = max(
-            f[FEATURE_INDEX[f"{c}_visible"]] * (1.0 - np.hypot(f[FEATURE_INDEX[f"{c}_u"]], f[FEATURE_INDEX[f"{c}_v"]]) / np.sqrt(2))
+            f[FEATURE_INDEX[f"{c}_visible"]]
+            * (1.0 - np.hypot(f[FEATURE_INDEX[f"{c}_u"]], f[FEATURE_INDEX[f"{c}_v"]]) / np.sqrt(2))
             for c in ("top", "bottom")
-        )  # fmt: skip
+        )
         early = any(
             f[FEATURE_INDEX[f"{s}hand_closed"]] > 0.5 and f[FEATURE_INDEX[f"{s}hand_ball_dist"]] >= GRASP_RADIUS
             for s in ("l", "r")

@@ -36,8 +36,9 @@ def scripted_action(features: np.ndarray, *, wait_for_eye_contact: bool = True) 
             return action_index("H-D")
         if abs(f["top_u"]) > 0.35:
             return action_index("H-L" if f["top_u"] < 0 else "H-R")
-    error = np.array([f["ball_x"] - f[f"{side}hand_x"], f["ball_y"] - f[f"{side}hand_y"],
-                      f["ball_z"] - f[f"{side}hand_z"]])  # fmt: skip
+    error = np.array(
+        [f["ball_x"] - f[f"{side}hand_x"], f["ball_y"] - f[f"{side}hand_y"], f["ball_z"] - f[f"{side}hand_z"]]
+    )
     if f[f"{side}hand_ball_dist"] > 0.02:
         axis = int(np.argmax(np.abs(error)))
         direction = (("F", "B"), ("L", "R"), ("U", "D"))[axis][0 if error[axis] > 0 else 1]
