@@ -296,22 +296,14 @@ class HeatMap:
     action: int
 
 
-def affordance_grid(
-    theta: Theta,
-    action: int,
-    make_states: Callable[[np.ndarray], np.ndarray],
-    *,
-    extent: tuple[float, float, float, float] = (-0.75, 0.10, -0.40, 0.40),
-    cell: float = 0.05,
-) -> HeatMap:
-    """Evaluate ``f_action`` at the centres of ``cell``-sized cells of ``extent``.
+HEATMAP_EXTENT = (-0.75, 0.10, -0.40, 0.40)
+"""Default heat-map extent (xmin, xmax, ymin, ymax), metres of base position relative to the ball."""
+HEATMAP_CELL = 0.05
+"""Default heat-map cell size: 5 cm, as in the paper's Fig. heat-maps."""
 
-    ``make_states(xy (m, 2)) -> (m, D)`` builds the state for a robot base at each
-    ``(x, y)`` (metres relative to the ball). ``extent`` must span a whole number of
-    cells along both axes.
-    """
-    if not 0 <= action < theta.n_actions:
-        raise ValueError(f"action must be in [0, {theta.n_actions}), got {action}")
+
+def grid_centres(extent, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cell centres ``x (nx,)``, ``y (ny,)`` of ``extent`` cut into ``cell``-sized cells (a whole number)."""
     if not cell > 0:
         raise ValueError(f"cell must be > 0 metres, got {cell}")
     xmin, xmax, ymin, ymax = (float(v) for v in extent)
@@ -324,16 +316,45 @@ def affordance_grid(
                 f"{cell} m cells (got {n:.4f}); widen or shrink it"
             )
         counts.append(round(n))
-    x = xmin + (np.arange(counts[0]) + 0.5) * cell
-    y = ymin + (np.arange(counts[1]) + 0.5) * cell
+    return xmin + (np.arange(counts[0]) + 0.5) * cell, ymin + (np.arange(counts[1]) + 0.5) * cell
+
+
+def affordance_grids(
+    theta: Theta,
+    make_states: Callable[[np.ndarray], np.ndarray],
+    *,
+    extent: tuple[float, float, float, float] = HEATMAP_EXTENT,
+    cell: float = HEATMAP_CELL,
+) -> list[HeatMap]:
+    """The heat-map of every action (one ``HeatMap`` per action), from one evaluation of all cells.
+
+    ``make_states(xy (m, 2)) -> (m, D)`` builds the state for a robot base at each ``(x, y)`` (metres
+    relative to the ball). ``extent`` must span a whole number of cells along both axes.
+    """
+    x, y = grid_centres(extent, cell)
     gx, gy = np.meshgrid(x, y)
     xy = np.column_stack([gx.ravel(), gy.ravel()])
     states = np.asarray(make_states(xy), dtype=np.float64)
     d = len(theta.feature_names)
     if states.shape != (len(xy), d):
         raise ValueError(f"make_states must return shape ({len(xy)}, {d}), got {states.shape}")
-    log_values = log_affordances(theta, states)[:, action].reshape(len(y), len(x))
-    return HeatMap(np.exp(log_values), log_values, x, y, float(cell), (xmin, xmax, ymin, ymax), int(action))
+    log_values = log_affordances(theta, states).T.reshape(theta.n_actions, len(y), len(x))
+    box = tuple(float(v) for v in extent)
+    return [HeatMap(np.exp(lv), lv, x, y, float(cell), box, a) for a, lv in enumerate(log_values)]
+
+
+def affordance_grid(
+    theta: Theta,
+    action: int,
+    make_states: Callable[[np.ndarray], np.ndarray],
+    *,
+    extent: tuple[float, float, float, float] = HEATMAP_EXTENT,
+    cell: float = HEATMAP_CELL,
+) -> HeatMap:
+    """The heat-map of one action: ``f_action`` at the centres of ``cell``-sized cells of ``extent``."""
+    if not 0 <= action < theta.n_actions:
+        raise ValueError(f"action must be in [0, {theta.n_actions}), got {action}")
+    return affordance_grids(theta, make_states, extent=extent, cell=cell)[action]
 
 
 def reference_states(

@@ -201,3 +201,14 @@ def test_action_names_follow_the_paper():
     assert {"H-L", "H-R", "H-U", "H-D", "B-F", "B-RL", "RA-F", "LH-C"} <= set(ACTION_NAMES)
     with pytest.raises(ValueError, match="unknown action"):
         action_index("jump")
+
+
+def test_features_with_base_at_match_a_robot_standing_there(env):
+    env.reset(seed=0, options={"distance": 0.5, "lateral": 0.0, "heading": 0.0})
+    now = env.features()
+    moved = env.features_with_base_at(np.array([[-0.5, 0.0], [-0.3, 0.1]]))
+    here = moved[0] - now
+    assert np.allclose(here, 0.0, atol=2e-3), dict(zip(FEATURE_NAMES, np.round(here, 4), strict=True))
+    assert moved[1][F["base_x"]] == pytest.approx(-0.3) and moved[1][F["ball_dist"]] < now[F["ball_dist"]]
+    robot_frame = [F[n] for n in ("head_x", "head_z", "lhand_x", "rhand_z")]
+    assert np.allclose(moved[1][robot_frame], now[robot_frame])

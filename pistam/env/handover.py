@@ -320,6 +320,7 @@ class HandoverEnv(gym.Env):
             self._set_joint(s, "base_x", ball[0] + x)
             self._set_joint(s, "base_y", ball[1] + y)
             mujoco.mj_kinematics(m, s)
+            mujoco.mj_camlight(m, s)  # camera poses are not part of mj_kinematics
             out[k] = self._reader.read(s, closed, self._attention)
         return out
 
