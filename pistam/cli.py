@@ -1,9 +1,16 @@
-"""``pistam`` command line: ``pistam demo``, ``pistam reproduce``."""
+"""``pistam`` command line.
+
+- ``pistam reproduce`` — π-STAM and the baseline with the paper's settings; tables, figures, recordings.
+- ``pistam train`` — one algorithm (π-STAM or the baseline) on a config.
+- ``pistam demo`` — one scripted handover episode.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -28,9 +35,73 @@ def _demo(args: argparse.Namespace) -> int:
     return 0 if info["success"] else 1
 
 
+def _config(args: argparse.Namespace):
+    from pistam.config import Config
+
+    config = Config.load(args.config) if args.config else (Config.quick() if args.quick else Config())
+    changes = {}
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.no_record:
+        changes["record"] = False
+    if getattr(args, "prior", None):
+        changes["prior"] = args.prior
+    if getattr(args, "algorithm", None):
+        changes["algorithms"] = (args.algorithm,)
+    return config.replace(**changes) if changes else config
+
+
+def _paths(args: argparse.Namespace, name: str) -> tuple[Path, Path]:
+    name = name if not args.quick else f"{name}-quick"
+    out = Path(args.out) if args.out else Path("data") / "runs" / name
+    recordings = Path(args.recordings) if args.recordings else Path("recordings") / name
+    return out, recordings
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from pistam.experiment import reproduce
+
+    config = _config(args)
+    out, recordings = _paths(args, "reproduce" if len(config.algorithms) > 1 else config.algorithms[0])
+    started = time.perf_counter()
+    experiment = reproduce(
+        config, out, recordings_dir=recordings, figures=not args.no_figures, progress=not args.no_progress
+    )
+    iterations = experiment.tables["iterations"]
+    print(
+        iterations[
+            ["algorithm", "iteration", "reward_mean", "reward_std", "success_rate", "expanded", "iteration_seconds"]
+        ].to_string(index=False)
+    )
+    print(f"tables, datasets, θ, policies: {out}/")
+    for name, path in experiment.figures.items():
+        print(f"figure {name}: {path}")
+    for name, path in experiment.recordings.items():
+        print(f"recording {name}: {path}  (open with: rerun {path})")
+    print(f"done in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
+    for name, helptext in (
+        ("reproduce", "run π-STAM and the baseline with the paper's settings; write tables, figures, recordings"),
+        ("train", "run one algorithm (--algorithm) and write its tables, figures and recording"),
+    ):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument("--quick", action="store_true", help="a tiny configuration (seconds), for tests")
+        p.add_argument("--config", help="a config JSON file (see pistam/config.py); overrides --quick")
+        p.add_argument("--seed", type=int, help="root seed (default: the config's, 0)")
+        p.add_argument("--out", help="run folder (default data/runs/<name>)")
+        p.add_argument("--recordings", help="folder for the .rrd files (default recordings/<name>)")
+        p.add_argument("--prior", choices=("random", "eye_contact"), help="the D0 prior")
+        p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
+        p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+        p.add_argument("--no-progress", action="store_true", help="no progress bars")
+        if name == "train":
+            p.add_argument("--algorithm", choices=("pistam", "baseline"), default="pistam")
+        p.set_defaults(func=_reproduce)
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=_demo)

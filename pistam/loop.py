@@ -25,7 +25,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from pistam import artifacts
-from pistam.aggregation import aggregate, pairs_to_frame
+from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
 from pistam.config import Config
 from pistam.datasets import initial_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
@@ -190,7 +190,7 @@ def run(
     observer.run_started(algorithm=algorithm, config=config, env=env)
 
     trials, searches, iterations = [], [], []
-    dataset = d0.reset_index(drop=True)
+    dataset = deduplicate(d0, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)  # D ← D0
     policy, theta = None, None
     for i in range(config.iterations + 1):
         observer.iteration_started(algorithm=algorithm, iteration=i)

@@ -1,0 +1,122 @@
+"""Algorithm 1 end to end on the real environment: both algorithms, tables, artifacts, determinism."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pistam.cli import main
+from pistam.config import Config
+from pistam.env import FEATURE_NAMES, FEATURE_SCALE
+from pistam.policy import GMMPolicy
+from pistam.similarity import near_mask
+from pistam.sta import Theta
+
+TRIAL_COLUMNS = {"algorithm", "iteration", "trial", "seed", "mean_reward", "success"}
+SEARCH_COLUMNS = {"algorithm", "iteration", "t", "expanded_affordance", "expanded_random", "expanded_all",
+                  "rollout_steps", "seconds"}  # fmt: skip
+WALL_CLOCK = ["seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds"]
+
+
+def _quick(tmp_path, name, *extra):
+    out = tmp_path / name
+    assert main(["reproduce", "--quick", "--no-record", "--no-figures", "--no-progress", "--out", str(out),
+                 *extra]) == 0  # fmt: skip
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("loop")
+    return _quick(tmp, "a"), _quick(tmp, "b")
+
+
+def test_tables_have_the_promised_columns(runs):
+    out, _ = runs
+    trials = pd.read_parquet(out / "trials.parquet")
+    searches = pd.read_parquet(out / "searches.parquet")
+    iterations = pd.read_parquet(out / "iterations.parquet")
+    assert TRIAL_COLUMNS <= set(trials.columns)
+    assert SEARCH_COLUMNS <= set(searches.columns)
+    assert {"algorithm", "iteration", "iteration_seconds", "reward_mean", "reward_std"} <= set(iterations.columns)
+    config = Config.load(out / "config.json")
+    n = config.iterations
+    assert sorted(trials["algorithm"].unique()) == ["baseline", "pistam"]
+    assert len(trials) == 2 * (n + 1) * config.trials
+    assert len(searches) == 2 * n * config.rollin_steps
+    assert trials["mean_reward"].between(0, 1).all()
+
+
+def test_pistam_expands_fewer_states_than_the_baseline_at_every_iteration(runs):
+    searches = pd.read_parquet(runs[0] / "searches.parquet")
+    per_iteration = searches.groupby(["iteration", "algorithm"])["expanded"].sum().unstack()
+    assert (per_iteration["pistam"] < per_iteration["baseline"]).all(), per_iteration
+    pistam = searches[searches.algorithm == "pistam"]
+    baseline = searches[searches.algorithm == "baseline"]
+    assert (pistam["expanded_all"] == 0).all() and (pistam["expanded_affordance"] > 0).all()
+    assert (baseline["expanded_affordance"] == 0).all() and (baseline["expanded_random"] == 0).all()
+    assert (pistam[["expanded_affordance", "expanded_random"]].sum(axis=1) == pistam["expanded"]).all()
+
+
+def test_the_baseline_expands_every_action_at_every_level_root(runs):
+    config = Config.load(runs[0] / "config.json")
+    baseline = pd.read_parquet(runs[0] / "searches.parquet").query("algorithm == 'baseline'")
+    # each level root expands all 27 actions once, then more expansions deeper in the tree
+    assert (baseline["expanded"] >= 27 * baseline["levels"]).all()
+    assert (baseline["levels"] <= config.horizon).all()
+
+
+def test_artifacts_load_without_pickle_and_datasets_have_no_conflicting_duplicates(runs):
+    out = runs[0]
+    config = Config.load(out / "config.json")
+    for algorithm in ("pistam", "baseline"):
+        for i in range(config.iterations + 1):
+            folder = out / algorithm / f"iteration_{i:02d}"
+            theta = Theta.load(folder / "theta.npz")
+            policy = GMMPolicy.load(folder / "policy.npz")
+            dataset = pd.read_parquet(folder / "dataset.parquet")
+            assert theta.n_actions == 27 and len(theta.feature_names) == len(FEATURE_NAMES)
+            x = dataset[list(FEATURE_NAMES)].to_numpy()
+            assert policy.predict(x[:5]).shape == (5,)
+            near = near_mask(x, x, scale=FEATURE_SCALE, rho=config.rho)
+            np.fill_diagonal(near, False)
+            labels = dataset["action"].to_numpy()
+            assert not (near & (labels[:, None] != labels[None, :])).any()
+        last = pd.read_parquet(out / algorithm / f"iteration_{config.iterations:02d}" / "dataset.parquet")
+        assert (last["source"] == "uct").sum() > 0
+
+
+def test_same_seed_gives_identical_datasets_theta_and_tables(runs):
+    a, b = runs
+    for name in ("trials", "searches", "iterations"):
+        ta, tb = pd.read_parquet(a / f"{name}.parquet"), pd.read_parquet(b / f"{name}.parquet")
+        drop = [c for c in WALL_CLOCK if c in ta.columns]
+        pd.testing.assert_frame_equal(ta.drop(columns=drop), tb.drop(columns=drop))
+    for folder in sorted(p.relative_to(a) for p in a.glob("*/iteration_*")):
+        pd.testing.assert_frame_equal(pd.read_parquet(a / folder / "dataset.parquet"),
+                                      pd.read_parquet(b / folder / "dataset.parquet"))  # fmt: skip
+        for name in ("theta.npz", "policy.npz"):
+            with np.load(a / folder / name, allow_pickle=False) as x, np.load(b / folder / name) as y:
+                assert set(x.files) == set(y.files)
+                for key in x.files:
+                    assert np.array_equal(x[key], y[key]), (folder, name, key)
+    assert json.loads((a / "config.json").read_text()) == json.loads((b / "config.json").read_text())
+
+
+def test_a_different_seed_gives_a_different_run(tmp_path, runs):
+    other = _quick(tmp_path, "c", "--seed", "7")
+    a = pd.read_parquet(runs[0] / "searches.parquet")
+    c = pd.read_parquet(other / "searches.parquet")
+    assert not a["expanded"].equals(c["expanded"]) or not a["rollout_steps"].equals(c["rollout_steps"])
+
+
+def test_bad_config_gets_one_clear_error(tmp_path):
+    with pytest.raises(ValueError, match="epsilon must be in"):
+        Config(epsilon=1.5)
+    with pytest.raises(ValueError, match="algorithms"):
+        Config(algorithms=("dagger",))
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"horizont": 4}))
+    with pytest.raises(ValueError, match="unknown config fields"):
+        Config.load(bad)
