@@ -23,8 +23,9 @@ class Config:
     """Root seed: D0, Δ draws, roll-ins and every search's Generator derive from it (and iteration, t)."""
     iterations: int = 3
     """N, the number of policy-improvement iterations (paper: 3)."""
-    rollin_steps: int = 20
-    """T, roll-in steps per iteration; one UCT search at each. 20 × H = 80 new labels per iteration."""
+    rollin_steps: int = 30
+    """T, roll-in steps per iteration; one UCT search at each (30 × H = 120 new labels per iteration). The
+    paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~27)."""
     horizon: int = 4
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3

@@ -34,6 +34,7 @@
   <worldbody>
     <light name="key" pos="-0.5 -0.8 2.0" dir="0.3 0.4 -1" directional="true" diffuse="0.6 0.6 0.6"/>
     <geom name="floor" type="plane" size="3 3 0.05" material="floor"/>
+    <camera name="overview" mode="targetbody" target="ball" pos="-0.55 -1.35 0.85"/>
 
     <!-- the human partner, kneeling at +x and facing the robot (-x) -->
     <body name="human" pos="0.36 0 0">
