@@ -209,7 +209,7 @@ def figure_time(iterations: pd.DataFrame, *, include_initial: bool = False) -> t
     fitting π_i and θ_i (Eq. 3); evaluation is not counted. A hatched inset in each bar shows the part
     spent fitting (``fit_seconds``), so that the share the search saves is visible. Iteration 0 (only the
     fit on D0, the same for both) is left out unless ``include_initial``. The bars of each algorithm are
-    labelled ``ALGORITHM_LABELS``; the first insets' container ``"of which fitting $\pi_i$, $\theta_i"``.
+    labelled ``ALGORITHM_LABELS``; the first algorithm's insets carry the legend entry for fitting.
     """
     _need_columns(iterations, ("algorithm", "iteration", "iteration_seconds", "fit_seconds"), "iterations")
     frame = iterations if include_initial else iterations[iterations["iteration"] > 0]
@@ -385,7 +385,7 @@ def figure_social_rule(
         ax.set_title(f"({letter}) {words}: max affordance {theta_eye_contact.action_names[best]}")
         ax.grid(axis="y", alpha=0.3)
         axes[key] = ax
-    fig.legend(*panels[0].get_legend_handles_labels(), loc="outside upper right", ncols=2, fontsize=8)
+    fig.legend(*panels[0].get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=8)
     panels[1].set_xticks(x, theta_eye_contact.action_names, rotation=90)
     panels[1].set_xlabel("Action")
     fig.suptitle(f"Eye-contact prior θ₀, robot base at ({base_xy[0]:.2f}, {base_xy[1]:.2f}) m from the ball")

@@ -1,0 +1,140 @@
+"""Behaviour of pistam.figures: the PNGs of a quick ``reproduce`` and the panels each figure function draws."""
+
+import sys
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+
+from pistam import figures
+from pistam.config import Config
+from pistam.env import ACTION_NAMES
+from pistam.experiment import reproduce
+from pistam.heatmaps import affordance_heatmaps
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def experiment(tmp_path_factory):
+    config = Config.quick(record=False)
+    return config, reproduce(config, tmp_path_factory.mktemp("reproduce"), figures=True, progress=False)
+
+
+@pytest.fixture(scope="module")
+def eye_contact(experiment):
+    return figures.eye_contact_theta(experiment[0])
+
+
+def _container(ax, label):
+    found = [c for c in ax.containers if c.get_label() == label]
+    assert len(found) == 1, f"expected one container labelled {label!r}, got {[c.get_label() for c in ax.containers]}"
+    return found[0]
+
+
+def _heights(container):
+    return np.array([bar.get_height() for bar in container])
+
+
+def test_write_figures_writes_five_pngs_atomically(experiment):
+    _, exp = experiment
+    assert set(exp.figures) == set(figures.FIGURES)
+    folder = exp.out_dir / "figures"
+    for name, path in exp.figures.items():
+        assert path == folder / f"{name}.png"
+        data = path.read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) > 20_000, f"{name}.png is not a non-trivial PNG"
+    assert sorted(p.name for p in folder.iterdir()) == sorted(f"{n}.png" for n in figures.FIGURES)  # no temp files
+    if "matplotlib.pyplot" in sys.modules:
+        assert sys.modules["matplotlib.pyplot"].get_fignums() == []  # no pyplot state left behind
+
+
+def test_rewards_lines_are_the_trial_means(experiment):
+    config, exp = experiment
+    trials = exp.tables["trials"]
+    _, axes = figures.figure_rewards(trials)
+    ax = axes["rewards"]
+    means = trials.groupby(["algorithm", "iteration"])["mean_reward"].mean()
+    lines = {line.get_label(): line for line in ax.lines}
+    assert set(lines) == {"π-STAM", "Baseline"}
+    for algorithm in ("pistam", "baseline"):
+        line = lines[figures.ALGORITHM_LABELS[algorithm]]
+        np.testing.assert_array_equal(line.get_xdata(), np.arange(config.iterations + 1))
+        np.testing.assert_array_equal(line.get_ydata(), means.loc[algorithm].to_numpy())
+        assert line.get_color() == figures.ALGORITHM_COLOURS[algorithm]
+    assert ax.get_ylim() == (0.0, 1.0)
+
+
+def test_expanded_bars_are_the_mean_per_search(experiment):
+    config, exp = experiment
+    searches = exp.tables["searches"]
+    _, axes = figures.figure_expanded(searches)
+    assert set(axes) == {"by_reason", "total"}
+    means = searches.groupby(["algorithm", "iteration"]).mean(numeric_only=True)
+    pistam = means.loc["pistam"]
+    by_reason = axes["by_reason"]
+    np.testing.assert_array_equal(
+        _heights(_container(by_reason, "by affordance (Eq. 2)")), pistam["expanded_affordance"].to_numpy()
+    )
+    np.testing.assert_array_equal(_heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy())
+    for algorithm in ("pistam", "baseline"):
+        bars = _container(axes["total"], figures.ALGORITHM_LABELS[algorithm])
+        assert len(bars) == config.iterations
+        np.testing.assert_array_equal(_heights(bars), means.loc[algorithm, "expanded"].to_numpy())
+    totals = figures.expanded_statistics(searches, per="iteration")
+    np.testing.assert_array_equal(
+        totals.loc["baseline", "expanded"],
+        exp.tables["iterations"].query("algorithm == 'baseline' and iteration > 0")["expanded"],
+    )
+
+
+def test_time_bars_are_iteration_seconds(experiment):
+    config, exp = experiment
+    iterations = exp.tables["iterations"]
+    _, axes = figures.figure_time(iterations)
+    for algorithm in ("pistam", "baseline"):
+        rows = iterations[(iterations["algorithm"] == algorithm) & (iterations["iteration"] > 0)]
+        bars = _container(axes["time"], figures.ALGORITHM_LABELS[algorithm])
+        assert len(bars) == config.iterations
+        np.testing.assert_array_equal(_heights(bars), rows["iteration_seconds"].to_numpy())
+
+
+def test_heatmaps_show_the_grid_of_each_action(experiment):
+    _, exp = experiment
+    theta = exp.runs["pistam"].theta
+    _, axes = figures.figure_heatmaps(theta)
+    maps = affordance_heatmaps(theta)
+    assert list(axes) == ["B-F", "H-R", "H-U"]
+    for name, ax in axes.items():
+        assert f"({name})" in ax.get_title()
+        (image,) = ax.images
+        shown = np.asarray(image.get_array())
+        heatmap = maps[ACTION_NAMES.index(name)]
+        assert shown.shape == (len(heatmap.y), len(heatmap.x)) == (16, 17)
+        np.testing.assert_array_equal(shown, figures.clipped_log_map(heatmap))
+        assert shown.max() == 0.0 and shown.min() >= -figures.HEATMAP_DYNAMIC_RANGE
+    assert axes["B-F"].get_title().startswith("Body forward")
+
+
+def test_social_rule_has_one_green_bar_at_the_argmax(eye_contact):
+    _, axes = figures.figure_social_rule(eye_contact)
+    values = figures.social_rule_log_affordances(eye_contact)
+    green = to_rgba(figures.MAX_COLOUR)
+    for key, attention in (("no_eye_contact", False), ("eye_contact", True)):
+        ax = axes[key]
+        (bars,) = ax.containers
+        assert len(bars) == len(ACTION_NAMES) == 27
+        is_green = [bar.get_facecolor() == green for bar in bars]
+        assert sum(is_green) == 1
+        best = int(np.argmax(values[attention]))
+        assert is_green.index(True) == best
+        tops = np.array([bar.get_y() + bar.get_height() for bar in bars])
+        assert int(np.argmax(tops)) == best
+        assert ACTION_NAMES[best] in ax.get_title()
+    assert [t.get_text() for t in axes["eye_contact"].get_xticklabels()] == list(ACTION_NAMES)
+
+
+def test_eye_contact_prior_keeps_arm_and_hand_actions_below_head_and_null_without_attention(eye_contact):
+    """Without eye contact the prior's D0 labels only head rotations and B-N, so one of them is the maximum."""
+    values = figures.social_rule_log_affordances(eye_contact)
+    assert ACTION_NAMES[int(np.argmax(values[False]))] in ("H-L", "H-R", "H-U", "H-D", "B-N")
