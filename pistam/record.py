@@ -1,0 +1,419 @@
+"""Rerun recordings of π-STAM runs: one ``.rrd`` per algorithm, with an embedded default blueprint.
+
+``RerunObserver(path)`` is a ``pistam.events.Observer``; ``pistam.experiment.reproduce`` passes one to every run
+when ``config.record``. Open a recording with ``rerun FILE.rrd`` (native viewer), ``rerun --web-viewer FILE.rrd``
+(browser), or inline in a notebook with ``pistam.record.show_inline(FILE)`` (set ``RERUN_NOTEBOOK_ASSET=inline``
+before importing rerun to embed the viewer's assets in the notebook instead of serving them).
+
+Timelines: ``iteration`` (i of Algorithm 1, 0 = the fit on D0), ``rollin_step`` (t), ``uct_level`` (h),
+``expansion`` (run-wide index of UCT expansion steps), ``node`` (run-wide index of masks), ``trial``,
+``episode_step`` and ``sim_time`` (evaluation trials; 0.1 s of simulation per step). No wall-clock data is
+logged unless ``timings=True`` (the ``log_time`` timeline is off), so two runs of one config give recordings
+that ``rerun rrd compare`` finds equal.
+
+| entity path | archetype | timelines | what |
+|---|---|---|---|
+| ``world/bodies/<body>/<geom>`` | Boxes3D, Capsules3D, Ellipsoids3D | static | MJCF geometry in body frames |
+| ``world/bodies/<body>`` | Transform3D | iteration, rollin_step / trial, episode_step, sim_time | body pose |
+| ``world/cameras/<camera>`` | Pinhole (static), Transform3D | as bodies | NAO top/bottom camera |
+| ``world/cameras/<camera>/ball`` | Points2D | as bodies | the ball's image position (features) |
+| ``world/cameras/<camera>/image`` | EncodedImage | iteration, trial, episode_step, sim_time | JPEG, some trials |
+| ``world/heatmaps/<action>`` | GridMap | iteration | heat-map on the floor, 5 cm cells |
+| ``rollin/robot``, ``rollin/path`` | Points3D, LineStrips3D | iteration, rollin_step | base and hands, base path |
+| ``rollin/reward``, ``rollin/action`` | Scalars, TextLog | iteration, rollin_step | R(s_t), the action |
+| ``search/expansions`` | Points3D + AnyValues | iteration, rollin_step, uct_level, expansion | one row per expansion |
+| ``search/rollouts`` | LineStrips3D | as expansions | the rollout after each expansion |
+| ``search/tree``, ``search/tree/rollouts`` | Points3D, LineStrips3D | iteration, rollin_step | all of one search |
+| ``search/masks`` | AnyValues | iteration, rollin_step, uct_level, node | one row per mask (below) |
+| ``search/levels/log_f``, ``…/reason``, ``…/values`` | BarChart | iteration, rollin_step, uct_level | level root |
+| ``search/chosen`` | Points3D + TextLog | iteration, rollin_step, uct_level | a*_h and s_{t+h} |
+| ``search/stats/*`` | Scalars | iteration, rollin_step | expansions by reason, masks, simulations |
+| ``heatmaps/<action>`` | Image + AnyValues | iteration | normalised log f (RGB); log_f, cell, extent, x, y |
+| ``eval/iteration_<i>/trial_<k>/*`` | Scalars, Points3D, LineStrips3D | trial, episode_step, sim_time | one trial |
+| ``results/*`` | Scalars | iteration | reward mean/std, success rate, expansions by reason |
+
+One **mask** is one tree node with a legal set: every ``NodeRecord`` whose ``legal`` is not None in every level's
+trace of every search (leaves, ``done`` or at the depth limit, have none). A row of ``search/masks`` holds
+``log_f`` (27 floats, log f_a(s)), ``log_threshold`` (log λ of Eq. 2), ``legal`` (27 bools), ``reason`` (27
+codes of ``pistam.sta.REASON_NAMES``), ``node_id`` and ``depth`` in its level's tree; the action and reason names
+are static components of ``search/masks`` (``action_names``, ``reason_names``). Positions of search states are
+``ball + (base_x, base_y)`` in the world, the ball taken where it is in the loop's environment at that search.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from pistam.env import ACTION_NAMES, HandoverEnv
+from pistam.env.features import CAMERAS
+from pistam.events import Observer
+from pistam.record_scene import (
+    FrameRenderer,
+    PoseBuffer,
+    ball_pixels,
+    encode_jpeg,
+    log_cameras,
+    log_geometry,
+    world_points,
+)
+from pistam.record_search import log_search
+from pistam.sta import REASON_NAMES
+
+APPLICATION_ID = "pistam"
+REASON_COLOURS = ((128, 128, 128), (40, 160, 60), (230, 150, 30), (60, 110, 220))
+"""Colour per reason code (none grey, affordance green, random orange, all blue)."""
+_SERIES = ("affordance", "random", "all")
+
+
+def recording_id(config: Any, algorithm: str) -> str:
+    """Deterministic recording id: algorithm, seed and a hash of the whole config."""
+    digest = hashlib.sha256(f"{algorithm}\n{config.to_json()}".encode()).hexdigest()[:12]
+    return f"{algorithm}-seed{config.seed}-{digest}"
+
+
+def default_blueprint(action_names=ACTION_NAMES) -> rrb.Blueprint:
+    """The layout embedded in every recording: scene, cameras, time series, masks, heat-maps."""
+    scene = rrb.Spatial3DView(
+        name="scene",
+        origin="/",
+        contents=[
+            "+ /world/**",
+            "- /world/heatmaps/**",
+            "+ /world/heatmaps/B-F",
+            "+ /rollin/**",
+            "+ /search/tree/**",
+            "+ /search/chosen",
+            "+ /eval/**",
+        ],
+    )
+    cameras = rrb.Horizontal(*(rrb.Spatial2DView(name=c, origin=f"/world/cameras/{c}") for c in CAMERAS))
+    series = rrb.Tabs(
+        rrb.TimeSeriesView(name="results", origin="/results"),
+        rrb.TimeSeriesView(name="search", origin="/search/stats"),
+        rrb.TimeSeriesView(name="roll-in reward", origin="/rollin/reward"),
+        rrb.TimeSeriesView(name="trial rewards", origin="/eval", contents="+ /eval/**/reward"),
+    )
+    bars = rrb.Tabs(
+        rrb.BarChartView(name="log f - log λ", origin="/search/levels/log_f"),
+        rrb.BarChartView(name="legal reason", origin="/search/levels/reason"),
+        rrb.BarChartView(name="V(T(s, a))", origin="/search/levels/values"),
+    )
+    heat = rrb.Grid(*(rrb.Spatial2DView(name=a, origin=f"/heatmaps/{a}", contents="$origin") for a in action_names))
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(scene, cameras, row_shares=[3, 1]),
+            rrb.Vertical(series, bars, heat, row_shares=[1, 1, 2]),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(state="expanded"),
+        collapse_panels=False,
+    )
+
+
+def _deterministic_batcher() -> rr.ChunkBatcherConfig:
+    """Chunks cut by size only (never by a wall-clock tick), so that equal runs give equal chunks."""
+    return rr.ChunkBatcherConfig(
+        flush_tick=datetime.timedelta(days=365), flush_num_bytes=8 << 20, flush_num_rows=1 << 40
+    )
+
+
+_VIRIDIS = np.array(
+    [[68, 1, 84], [72, 40, 120], [62, 74, 137], [49, 104, 142], [38, 130, 142], [31, 158, 137], [53, 183, 121],
+     [109, 205, 89], [180, 222, 44], [253, 231, 37]],
+    dtype=np.float64,
+)  # fmt: skip
+"""Viridis at 10 evenly spaced stops (matplotlib's values), interpolated linearly."""
+
+
+def _viridis(values: np.ndarray) -> np.ndarray:
+    """RGB uint8 ``(..., 3)`` of ``values`` in [0, 1]."""
+    pos = np.clip(values, 0.0, 1.0) * (len(_VIRIDIS) - 1)
+    lo = np.minimum(pos.astype(np.int64), len(_VIRIDIS) - 2)
+    w = (pos - lo)[..., None]
+    return np.rint(_VIRIDIS[lo] * (1 - w) + _VIRIDIS[lo + 1] * w).astype(np.uint8)
+
+
+def _seq(name: str, values) -> rr.TimeColumn:
+    return rr.TimeColumn(name, sequence=np.asarray(values, dtype=np.int64))
+
+
+class RerunObserver(Observer):
+    """Writes one run (one algorithm) to ``path`` as a Rerun ``.rrd`` with ``default_blueprint`` embedded.
+
+    Args:
+        path: the ``.rrd`` file (its folder is created).
+        frames_trials: evaluation trials per iteration (the first ones) whose camera images are rendered and
+            logged; never during search. Rendered here from the loop's ``env`` (no shadows, JPEG).
+        scene_trials: evaluation trials per iteration whose body poses drive the 3D scene.
+        frame_every: render every n-th step of those trials (steps 1, 1 + n, …): ~18 ms per camera image on
+            CPU GL, the largest cost of a recording.
+        heatmap_nats: heat-map colours span [max − heatmap_nats, max] of each map's log f.
+        timings: also log wall-clock seconds per iteration (``results/seconds/*``); recordings then differ
+            between runs, so ``rerun rrd compare`` fails on them.
+    """
+
+    wants_trace = True
+    wants_frames = False  # frames are rendered here, for the first ``frames_trials`` trials only
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        frames_trials: int = 1,
+        scene_trials: int = 1,
+        frame_every: int = 3,
+        heatmap_nats: float = 20.0,
+        timings: bool = False,
+    ) -> None:
+        if min(frames_trials, scene_trials) < 0 or frame_every < 1 or not heatmap_nats > 0:
+            raise ValueError(
+                "frames_trials and scene_trials must be >= 0, frame_every >= 1 and heatmap_nats > 0, got "
+                f"{frames_trials}, {scene_trials}, {frame_every}, {heatmap_nats}"
+            )
+        self.path = Path(path)
+        self.frames_trials, self.scene_trials, self.frame_every = frames_trials, scene_trials, frame_every
+        self.heatmap_nats, self.timings = float(heatmap_nats), timings
+        self.rec: rr.RecordingStream | None = None
+        self.counts = {"masks": 0, "expansions": 0, "searches": 0, "heatmaps": 0, "frames": 0}
+        """What was logged so far (masks, expansions, searches, heat-maps, camera frames)."""
+
+    # -- run ----------------------------------------------------------------------------------------------
+
+    def run_started(self, *, algorithm: str, config: Any, env: Any) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        rec = rr.RecordingStream(
+            APPLICATION_ID, recording_id=recording_id(config, algorithm), batcher_config=_deterministic_batcher()
+        )
+        rec.set_log_time_enabled(False)
+        rec.save(self.path, default_blueprint=default_blueprint())
+        rec.send_recording_name(f"{algorithm} seed {config.seed}")
+        self.rec, self.env, self.config = rec, env, config
+        self.counts = dict.fromkeys(self.counts, 0)
+        self._height, self._width = env.render_size
+        self._dt = float(env.model.opt.timestep * env.n_substeps)
+        self._ball_id = env.model.body("ball").id
+        self._poses = PoseBuffer(env.model)
+        self._renderer: FrameRenderer | None = None
+        self._heat_env = HandoverEnv()  # private: affordance_heatmaps resets the env it is given
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        log_geometry(rec, env.model)
+        log_cameras(rec, self._width, self._height)
+        context = rr.AnnotationContext(
+            [
+                rr.AnnotationInfo(id=k, label=n, color=c)
+                for k, (n, c) in enumerate(zip(REASON_NAMES, REASON_COLOURS, strict=True))
+            ]
+        )
+        rec.log("search", context, static=True)
+        rec.log("search/masks", rr.AnyValues(action_names=list(ACTION_NAMES), reason_names=list(REASON_NAMES)),
+                static=True)  # fmt: skip
+        names = [f"expanded {k}" for k in _SERIES]
+        rec.log("search/stats/expanded", rr.SeriesLines(names=names), static=True)
+        rec.log("results/expanded", rr.SeriesLines(names=names), static=True)
+        rec.log("results/reward", rr.SeriesLines(names=["mean", "std"]), static=True)
+        rec.log("rollin/action", rr.AnyValues(action_names=list(ACTION_NAMES)), static=True)
+        rec.log("search/levels/reason", rr.AnyValues(reason_names=list(REASON_NAMES)), static=True)
+
+    def run_done(self, *, algorithm: str) -> None:
+        if self.rec is None:
+            return
+        self.rec.flush()
+        self.rec.disconnect()
+        self.rec = None
+        if self._renderer is not None:
+            self._renderer.close()
+        self._heat_env.close()
+
+    def _ball_xy(self) -> np.ndarray:
+        return self.env.data.xpos[self._ball_id, :2].copy()
+
+    def _time(self, **sequences: int) -> None:
+        self.rec.reset_time()
+        for name, value in sequences.items():
+            self.rec.set_time(name, sequence=int(value))
+
+    # -- roll-in --------------------------------------------------------------------------------------------
+
+    def iteration_started(self, *, algorithm: str, iteration: int) -> None:
+        self._rollin_path = []
+
+    def rollin_step(self, *, algorithm, iteration, t, features, action, reward) -> None:
+        rec = self.rec
+        self._time(iteration=iteration, rollin_step=t)
+        p = world_points(features, self._ball_xy())
+        self._rollin_path.append(p["base"][0])
+        rec.log("rollin/robot", rr.Points3D(np.concatenate([p["base"], p["lhand"], p["rhand"]]), radii=0.015))
+        rec.log("rollin/path", rr.LineStrips3D([np.array(self._rollin_path)], radii=0.005))
+        rec.log("rollin/reward", rr.Scalars(float(reward)))
+        rec.log("rollin/action", rr.TextLog(f"t={t}: {ACTION_NAMES[action]}"))
+        self._poses.add(self.env.data)
+        self._poses.send(rec, [_seq("iteration", [iteration]), _seq("rollin_step", [t])])
+        self._log_ball_pixels(features[None, :], [_seq("iteration", [iteration]), _seq("rollin_step", [t])])
+
+    def _log_ball_pixels(self, features: np.ndarray, indexes: list[rr.TimeColumn]) -> None:
+        for cam in CAMERAS:
+            px = ball_pixels(features, cam, self._width, self._height)
+            cols = rr.Points2D.columns(positions=px, colors=np.tile([230, 30, 30], (len(px), 1)), radii=[4.0] * len(px))
+            self.rec.send_columns(f"world/cameras/{cam}/ball", indexes=indexes, columns=cols)
+
+    # -- search ---------------------------------------------------------------------------------------------
+
+    def search_done(self, *, algorithm, iteration, t, result) -> None:
+        log_search(self, iteration=iteration, t=t, result=result, ball_xy=self._ball_xy())
+
+    # -- models and heat-maps --------------------------------------------------------------------------------
+
+    def model_fitted(self, *, algorithm, iteration, theta, policy, dataset, env) -> None:
+        from pistam.heatmaps import affordance_heatmaps
+
+        maps = affordance_heatmaps(theta, env=self._heat_env)
+        ball = self._heat_env.data.xpos[self._ball_id]
+        self._time(iteration=iteration)
+        for hm in maps:
+            name = theta.action_names[hm.action]
+            lv = np.where(np.isfinite(hm.log_values), hm.log_values, -np.inf)
+            top = float(lv.max()) if np.isfinite(lv).any() else 0.0
+            floor = top - self.heatmap_nats
+            shown = np.clip(np.where(np.isfinite(lv), lv, floor), floor, top)
+            norm = (shown - floor) / self.heatmap_nats  # row i is y[i]: rows run along +y (left)
+            xmin, _, ymin, _ = hm.extent
+            self.rec.log(
+                f"world/heatmaps/{name}",
+                rr.GridMap(
+                    data=np.ascontiguousarray((norm * 255).astype(np.uint8)).tobytes(),
+                    format=rr.components.ImageFormat(
+                        width=len(hm.x), height=len(hm.y), color_model="L", channel_datatype="U8"
+                    ),
+                    cell_size=hm.cell,
+                    translation=[ball[0] + xmin, ball[1] + ymin, 0.002],
+                    colormap="viridis",
+                    opacity=0.8,
+                ),
+            )
+            self.rec.log(
+                f"heatmaps/{name}",
+                rr.Image(_viridis(norm[::-1])),  # image rows top-down: +y (robot's left) up, +x right
+                rr.AnyValues(
+                    action_name=name,
+                    cell=hm.cell,
+                    extent=list(hm.extent),
+                    shape=[len(hm.y), len(hm.x)],
+                    x=hm.x,
+                    y=hm.y,
+                    log_f=shown.ravel(),  # (ny·nx,), row-major, row i = y[i]; floored at log_floor
+                    log_max=top,
+                    log_floor=floor,
+                    active=bool(theta.active[hm.action]),
+                ),
+            )
+            self.counts["heatmaps"] += 1
+
+    # -- evaluation ----------------------------------------------------------------------------------------
+
+    def trial_step(self, *, algorithm, iteration, trial, step, features, action, reward, env, frames) -> None:
+        if trial < self.scene_trials:
+            self._poses.add(env.data)
+        images = {}
+        if frames is not None and trial < self.frames_trials:
+            images = {cam: encode_jpeg(frames[cam]) for cam in CAMERAS}
+        elif trial < self.frames_trials and (step - 1) % self.frame_every == 0:
+            if self._renderer is None:
+                self._renderer = FrameRenderer(env.model, self._height, self._width)
+            images = {cam: self._renderer.jpeg(env.data, cam) for cam in CAMERAS}
+        if images:
+            self._time(iteration=iteration, trial=trial, episode_step=step)
+            self.rec.set_time("sim_time", duration=step * self._dt)
+            for cam, jpeg in images.items():
+                self.rec.log(f"world/cameras/{cam}/image", rr.EncodedImage(contents=jpeg, media_type="image/jpeg"))
+            self.counts["frames"] += len(images)
+
+    def trial_done(self, *, algorithm, iteration, trial, result) -> None:
+        rec, n = self.rec, result.steps_taken
+        steps = np.arange(n + 1)
+
+        def indexes(k: np.ndarray) -> list[rr.TimeColumn]:
+            return [
+                _seq("iteration", np.full(len(k), iteration)),
+                _seq("trial", np.full(len(k), trial)),
+                _seq("episode_step", k),
+                rr.TimeColumn("sim_time", duration=k * self._dt),
+            ]
+
+        root = f"eval/iteration_{iteration}/trial_{trial}"
+        p = world_points(result.states, self._ball_xy())
+        robot = np.stack([p["base"], p["lhand"], p["rhand"]], axis=1).reshape(-1, 3)
+        rec.send_columns(
+            f"{root}/robot",
+            indexes=indexes(steps),
+            columns=rr.Points3D.columns(positions=robot).partition([3] * (n + 1)),
+        )
+        rec.send_columns(
+            f"{root}/reward", indexes=indexes(steps[1:]), columns=rr.Scalars.columns(scalars=result.rewards)
+        )
+        rec.send_columns(
+            f"{root}/outcome",
+            indexes=indexes(steps[-1:]),
+            columns=rr.AnyValues.columns(
+                success=[bool(result.success)], mean_reward=[result.mean_reward], steps_taken=[n], seed=[result.seed]
+            ),
+        )
+        rec.send_columns(
+            f"{root}/path",
+            indexes=indexes(steps[:1]),
+            columns=rr.LineStrips3D.columns(strips=[p["base"], p["rhand"]], radii=[0.004, 0.002]).partition([2]),
+        )
+        if trial < self.scene_trials:
+            self._poses.send(rec, indexes(steps[1 : len(self._poses) + 1]))
+            self._log_ball_pixels(result.states[1:], indexes(steps[1:]))
+
+    def iteration_done(self, *, algorithm, iteration, summary) -> None:
+        rec = self.rec
+        self._time(iteration=iteration)
+        rec.log("results/reward", rr.Scalars([summary["reward_mean"], summary["reward_std"]]))
+        rec.log("results/success_rate", rr.Scalars(summary["success_rate"]))
+        rec.log("results/expanded", rr.Scalars([summary[f"expanded_{k}"] for k in _SERIES]))
+        rec.log("results/rollout_steps", rr.Scalars(summary["rollout_steps"]))
+        rec.log("results/dataset_size", rr.Scalars(summary["dataset_size"]))
+        if self.timings:
+            for key in ("rollin_search_seconds", "fit_seconds", "eval_seconds", "iteration_seconds"):
+                rec.log(f"results/seconds/{key.removesuffix('_seconds')}", rr.Scalars(summary[key]))
+        rec.flush()  # a deterministic chunk boundary
+
+
+def read_entities(path: str | Path) -> dict[str, list]:
+    """The chunks of a recording as ``{entity path: [pyarrow.RecordBatch, …]}`` (static ones included)."""
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list] = {}
+    for chunk in RrdReader(path).stream().to_chunks():
+        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
+    return out
+
+
+def show_inline(source: str | Path | rr.RecordingStream, *, width: int | None = None, height: int = 800):
+    """Show a recording (an ``.rrd`` path or a live ``RecordingStream``) in a notebook cell; returns the viewer.
+
+    Needs ``rerun-sdk[notebook]``. With ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the
+    viewer's JavaScript is embedded in the notebook (no asset server needed).
+    """
+    from rerun.chunk import RrdReader
+    from rerun.notebook import Viewer
+
+    if isinstance(source, rr.RecordingStream):
+        viewer = Viewer(width=width, height=height, recording=source, blueprint=default_blueprint())
+    else:
+        reader = RrdReader(source)
+        entry = reader.recordings()[0]
+        rec = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id)
+        rec.set_log_time_enabled(False)
+        viewer = Viewer(width=width, height=height, recording=rec, blueprint=default_blueprint())
+        rec.send_chunks(reader.stream(store=entry))
+    viewer.display()
+    return viewer
