@@ -1,0 +1,114 @@
+# %% [markdown]
+# # 1 · The handover world
+#
+# π-STAM is evaluated on a NAO V4 humanoid that takes a red ball from a human (paper, Sec. V-A). This
+# notebook opens the MuJoCo version of that world: the scene, the 27 actions, the state features, the
+# reward, the human's attention process and the robot's camera views — and ends with a scripted handover
+# written to a Rerun recording.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"  # fast mode for tests: fewer steps, same cells
+SEED = 0
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")  # CPU rendering
+os.environ.setdefault("RERUN_NOTEBOOK_ASSET", "inline")  # the inline viewer works offline
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from pistam.config import Config
+from pistam.env import ACTIONS, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv
+from pistam.env.handover import GRASP_RADIUS
+from pistam.env.scripted import scripted_action
+from pistam.evaluate import run_trial
+from pistam.record import RerunObserver, show_inline
+
+RECORDINGS = Path("../recordings/notebooks")
+env = HandoverEnv(render_size=(240, 320))
+obs, info = env.reset(seed=SEED)
+
+# %% [markdown]
+# ## The scene
+# A NAO-proportioned robot built from primitives (0.57 m tall; public NAO V4 kinematics) faces a kneeling
+# human who holds the ball out at 0.56 m — above both of the robot's cameras. The floor's checkers are 5 cm,
+# the cell size of the affordance heat-maps later on.
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
+for ax, camera in zip(axes, ["overview", "camera_top", "camera_bottom"], strict=True):
+    ax.imshow(env.render_camera(camera))
+    ax.set_title(camera)
+    ax.axis("off")
+plt.show()
+
+# %% [markdown]
+# ## The 27 actions
+# Named as in the paper's eye-contact figure: chain letters, then the direction (`B-N` is the null action).
+
+# %%
+pd.DataFrame([{"name": a.name, "label": a.label, "chain": a.chain, "delta": a.delta} for a in ACTIONS])
+
+# %% [markdown]
+# ## The state
+# 36 named features: the head camera's pose, both hands' poses and states, the ball relative to the robot,
+# the ball in each camera image, the attention bit and the base position relative to the ball. `scale` is
+# one action step of each feature — the unit of the ρ comparison used by UCT and by aggregation.
+
+# %%
+pd.DataFrame({"feature": FEATURE_NAMES, "value": obs, "scale (one step)": FEATURE_SCALE})
+
+# %% [markdown]
+# ## The reward
+# R(s) ∈ [0, 1] penalises the hand–ball distance and a head that does not centre the ball in either camera,
+# and halves while a hand is closed away from the ball; a completed handover gives 1.
+
+# %%
+print(HandoverEnv.__doc__.split("Reward")[1].split("An episode")[0])
+print(f"R(s0) = {env.reward(obs):.3f};  grasp radius {GRASP_RADIUS * 100:.1f} cm")
+
+# %% [markdown]
+# ## The attention process
+# A two-state Markov chain per step decides whether the human looks at the robot (eye contact). The human
+# lets go of the ball only while looking, and only to a closed robot hand around the ball.
+
+# %%
+process = env.attention_process
+steps = 60 if FAST else 300
+looking = [env.step(len(ACTIONS) - 1)[0][FEATURE_NAMES.index("attention")] for _ in range(steps)]
+print(
+    f"p(look away) = {process.p_look_away}, p(look back) = {process.p_look_back}, "
+    f"stationary eye contact {process.stationary:.2f}; observed {np.mean(looking):.2f} over {steps} steps"
+)
+plt.figure(figsize=(10, 1.5))
+plt.step(range(steps), looking, where="post")
+plt.yticks([0, 1], ["away", "looking"])
+plt.xlabel("step")
+plt.show()
+
+# %% [markdown]
+# ## A scripted handover, recorded
+# A hand-written controller (approach, centre the head, reach, close the hand while the human looks) — not
+# π-STAM, just a reference that the 27 actions suffice. Every step goes into a Rerun recording: the 3D scene,
+# the cameras, reward over time.
+
+# %%
+path = RECORDINGS / "01_handover_world.rrd"
+observer = RerunObserver(path)
+observer.run_started(algorithm="scripted", config=Config(seed=SEED), env=env)
+trial = run_trial(env, scripted_action, seed=SEED, steps=env.max_steps, observer=observer, algorithm="scripted")
+observer.run_done(algorithm="scripted")
+print(f"success={trial.success} after {trial.steps_taken} steps; mean reward {trial.mean_reward:.3f}; {path}")
+plt.figure(figsize=(8, 2.5))
+plt.plot(trial.rewards)
+plt.xlabel("step")
+plt.ylabel("R(s)")
+plt.show()
+
+# %%
+show_inline(path)

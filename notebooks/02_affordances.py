@@ -1,0 +1,111 @@
+# %% [markdown]
+# # 2 · Spatio-temporal affordances
+#
+# One Gaussian mixture per action over the state, θ(j) = ⟨π, μ, Σ⟩, fitted by maximum likelihood on the
+# states labelled with that action (Eq. 3). At a state s, f_a(s) is that mixture's density; the legal
+# actions are those with f_a(s) > λ = ½ · max_a f_a(s) (Eq. 2), plus every other action with probability ε.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"
+SEED = 0
+EPSILON = 0.3
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("RERUN_NOTEBOOK_ASSET", "inline")
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from pistam.config import Config
+from pistam.datasets import initial_dataset
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, HandoverEnv, action_index
+from pistam.figures import clipped_log_map
+from pistam.heatmaps import affordance_heatmaps
+from pistam.record import RerunObserver, show_inline
+from pistam.sta import REASON_NAMES, fit_theta, legal_actions, log_affordances
+
+config = Config.quick() if FAST else Config()
+env = HandoverEnv()
+
+# %% [markdown]
+# ## D0 and θ0 (Eq. 3)
+# D0 is random state–action pairs from Δ (the robot 45–60 cm in front of the ball, then a short random walk).
+
+# %%
+d0 = initial_dataset(env, prior="random", per_action=config.d0_per_action, walk=config.d0_walk, seed=SEED)
+theta = fit_theta(
+    d0[list(FEATURE_NAMES)].to_numpy(),
+    d0["action"].to_numpy(),
+    action_names=ACTION_NAMES,
+    feature_names=FEATURE_NAMES,
+    k_max=config.k_max,
+    reg_covar=config.reg_covar,
+    seed=SEED,
+)
+pd.DataFrame({"action": ACTION_NAMES, "samples": theta.n_samples, "components (BIC)": theta.n_components})
+
+# %% [markdown]
+# ## f_a(s) for all 27 actions at one state, λ and the legal set (Eq. 2)
+# The 27 log-likelihoods come from one vectorised evaluation of the stored Cholesky factors.
+
+# %%
+state, _ = env.reset(seed=SEED)
+log_f = log_affordances(theta, state)
+legal = legal_actions(log_f, epsilon=EPSILON, rng=np.random.default_rng(SEED))
+colours = {"affordance": "tab:green", "random": "tab:orange", "none": "lightgray", "all": "tab:blue"}
+reasons = [REASON_NAMES[r] for r in legal.reason]
+plt.figure(figsize=(12, 3))
+plt.bar(ACTION_NAMES, log_f - log_f.max(), color=[colours[r] for r in reasons])
+plt.axhline(legal.log_threshold - log_f.max(), color="k", ls="--", label="log λ = log ½ f_max")
+plt.ylabel("log f_a(s) − log f_max")
+plt.xticks(rotation=90)
+plt.legend()
+plt.title("green: legal by affordance, orange: legal by ε, grey: not legal")
+plt.show()
+print(f"{legal.mask.sum()} legal actions: {[ACTION_NAMES[a] for a in legal.legal_indices]}")
+
+# %% [markdown]
+# ## ε: how many actions become legal at random
+# Every action below λ is made legal with probability ε; over many draws the fraction is ε.
+
+# %%
+rng = np.random.default_rng(SEED)
+draws = np.array([legal_actions(log_f, epsilon=EPSILON, rng=rng).reason for _ in range(200 if FAST else 2000)])
+below = log_f <= legal.log_threshold
+print(f"fraction of sub-threshold actions legalised: {np.mean(draws[:, below] == 2):.3f} (ε = {EPSILON})")
+
+# %% [markdown]
+# ## A 5 cm heat-map
+# f_a over robot base positions around the ball (x: metres in front of the ball is negative), the rest of
+# the reference robot held. Densities span hundreds of nats, so the map shows the log-affordance within a
+# fixed range below its maximum.
+
+# %%
+maps = affordance_heatmaps(theta, env=env)
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+for ax, name in zip(axes, ["B-F", "H-R", "H-U"], strict=True):
+    m = maps[action_index(name)]
+    im = ax.imshow(clipped_log_map(m), origin="lower", extent=m.extent, cmap="coolwarm")
+    ax.plot(0, 0, "o", color="red")
+    ax.set_title(f"{name}: {m.values.shape[0]}×{m.values.shape[1]} cells of {m.cell * 100:.0f} cm")
+    ax.set_xlabel("base x − ball x (m)")
+    ax.set_ylabel("base y − ball y (m)")
+    fig.colorbar(im, ax=ax)
+plt.show()
+
+# %% [markdown]
+# The same heat-maps, for all 27 actions, go into a recording (on the floor of the 3D scene and as tensors).
+
+# %%
+path = Path("../recordings/notebooks/02_affordances.rrd")
+observer = RerunObserver(path)
+observer.run_started(algorithm="pistam", config=config, env=env)
+observer.model_fitted(algorithm="pistam", iteration=0, theta=theta, policy=None, dataset=d0, env=env)
+observer.run_done(algorithm="pistam")
+show_inline(path)

@@ -1,0 +1,92 @@
+# %% [markdown]
+# # 4 · Aggregation with ρ de-duplication
+#
+# After each search, D ← D ∪ D_new (Sec. IV, step 3). The state space is continuous, so "previously seen"
+# uses the ρ comparison: two states are the same when every feature differs by less than ρ action steps.
+# Earlier rows that are the same state as a new one are removed, so no two near-identical states carry
+# different labels — the newest label wins.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"
+SEED = 0
+SEARCHES = 3 if FAST else 10
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+import pandas as pd
+
+from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
+from pistam.config import Config
+from pistam.datasets import initial_dataset
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv
+from pistam.env.simulator import HandoverSimulator
+from pistam.loop import fit_models
+from pistam.similarity import near_mask
+from pistam.sta import legal_actions, log_affordances
+from pistam.uct import search, search_rng
+
+config = Config.quick() if FAST else Config()
+env = HandoverEnv()
+d0 = initial_dataset(env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=SEED)
+dataset = deduplicate(d0, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+policy, theta = fit_models(dataset, config, 0)
+print(f"D0: {len(d0)} pairs, {len(dataset)} after removing near-duplicates (ρ = {config.rho})")
+
+# %% [markdown]
+# ## Real search output, aggregated one search at a time
+# The robot walks forward (`B-F`) between searches, so consecutive searches see overlapping states.
+
+# %%
+sim = HandoverSimulator(env)
+env.reset(seed=SEED)
+log = []
+for t in range(1, SEARCHES + 1):
+    env.step(ACTION_NAMES.index("B-F") if t % 2 else ACTION_NAMES.index("B-N"))
+    rng = search_rng(SEED, 1, t)
+    result = search(
+        sim,
+        lambda x, rng=rng: legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng),
+        rng,
+        horizon=config.horizon,
+        exploration=config.exploration,
+        simulations_per_legal=config.simulations_per_legal,
+        scale=FEATURE_SCALE,
+        rho=config.rho,
+        final_exploration=config.final_exploration,
+    )
+    new = pairs_to_frame(
+        result.states,
+        result.actions,
+        FEATURE_NAMES,
+        source="uct",
+        iteration=1,
+        t=t,
+        h=np.arange(1, len(result.actions) + 1),
+    )
+    before = len(dataset)
+    dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+    log.append(
+        {
+            "t": t,
+            "D_new": len(new),
+            "labels": " ".join(ACTION_NAMES[a] for a in new["action"]),
+            "removed from D": before + len(new) - len(dataset),
+            "|D|": len(dataset),
+        }
+    )
+pd.DataFrame(log)
+
+# %% [markdown]
+# ## The invariant: no two states within ρ carry different labels
+
+# %%
+x = dataset[list(FEATURE_NAMES)].to_numpy()
+near = near_mask(x, x, scale=FEATURE_SCALE, rho=config.rho)
+np.fill_diagonal(near, False)
+labels = dataset["action"].to_numpy()
+print(f"pairs within ρ: {near.sum() // 2}; with different labels: {(near & (labels[:, None] != labels)).sum() // 2}")
+dataset.groupby("source")["action"].agg(["count", "nunique"])

@@ -1,0 +1,75 @@
+# %% [markdown]
+# # 5 · The π-STAM loop against the baseline
+#
+# Algorithm 1: train π0 and θ0 on D0; for i = 1…N roll in π_{i−1} for T steps, search with UCT at each
+# state, aggregate, refit π_i and θ_i. The baseline is the same function with every action legal. After
+# every iteration both are evaluated on the same 10 trials.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"
+SEED = 0
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("RERUN_NOTEBOOK_ASSET", "inline")
+
+from pathlib import Path
+
+import pandas as pd
+
+from pistam.config import Config
+from pistam.datasets import initial_dataset
+from pistam.env import HandoverEnv
+from pistam.loop import run
+from pistam.record import RerunObserver, show_inline
+
+config = (Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)).replace(record=True)
+d0 = initial_dataset(
+    HandoverEnv(), prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
+)
+print(config)
+
+# %%
+recordings = Path("../recordings/notebooks")
+results = {
+    algorithm: run(config, algorithm, d0=d0, observer=RerunObserver(recordings / f"05_loop_{algorithm}.rrd"))
+    for algorithm in config.algorithms
+}
+
+# %% [markdown]
+# ## Per iteration: reward, expanded states by reason, time
+
+# %%
+iterations = pd.concat([r.iterations for r in results.values()], ignore_index=True)
+iterations[
+    [
+        "algorithm",
+        "iteration",
+        "dataset_size",
+        "reward_mean",
+        "reward_std",
+        "success_rate",
+        "expanded_affordance",
+        "expanded_random",
+        "expanded_all",
+        "iteration_seconds",
+    ]
+]
+
+# %% [markdown]
+# Ratios, π-STAM over the baseline, for the iterations that search (1…N):
+
+# %%
+searched = iterations[iterations.iteration > 0].set_index(["iteration", "algorithm"]).unstack()
+pd.DataFrame(
+    {
+        "expanded ratio": searched["expanded"]["pistam"] / searched["expanded"]["baseline"],
+        "time ratio": searched["iteration_seconds"]["pistam"] / searched["iteration_seconds"]["baseline"],
+        "reward difference": searched["reward_mean"]["pistam"] - searched["reward_mean"]["baseline"],
+    }
+)
+
+# %%
+show_inline(recordings / "05_loop_pistam.rrd")

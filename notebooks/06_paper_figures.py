@@ -1,0 +1,76 @@
+# %% [markdown]
+# # 6 · The paper's figures
+#
+# Reproduced from the tables of a `pistam reproduce` run (`make reproduce` writes them to
+# `data/runs/reproduce/`); in fast mode, or when no run exists yet, a quick run is made here.
+# (a) normalised reward ± std over 10 trials, (b) expanded states, (c) seconds per iteration, (d) 5 cm
+# heat-maps of B-F, H-R, H-U after 3 iterations, (e) the eye-contact social rule.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"
+RUN = "../data/runs/reproduce"
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path
+
+import pandas as pd
+
+from pistam.config import Config
+from pistam.experiment import TABLES, reproduce
+from pistam.figures import (
+    eye_contact_theta,
+    figure_expanded,
+    figure_heatmaps,
+    figure_rewards,
+    figure_social_rule,
+    figure_time,
+)
+from pistam.sta import Theta
+
+run = Path(RUN)
+if FAST or not (run / "iterations.parquet").exists():
+    run = Path("../data/runs/notebook-06-quick")
+    reproduce(Config.quick(record=False), run, figures=False, progress=False)
+config = Config.load(run / "config.json")
+tables = {name: pd.read_parquet(run / f"{name}.parquet") for name in TABLES}
+theta = Theta.load(run / "pistam" / f"iteration_{config.iterations:02d}" / "theta.npz")
+print(f"run: {run.resolve()}  (N = {config.iterations}, T = {config.rollin_steps}, {config.trials} trials)")
+
+# %% [markdown]
+# ## (a) Normalised average reward (paper Fig. rewards, simulation)
+
+# %%
+fig, _ = figure_rewards(tables["trials"])
+fig
+
+# %% [markdown]
+# ## (b) Expanded states (paper Fig. visited states)
+
+# %%
+fig, _ = figure_expanded(tables["searches"])
+fig
+
+# %% [markdown]
+# ## (c) Seconds per iteration (paper Fig. time)
+
+# %%
+fig, _ = figure_time(tables["iterations"])
+fig
+
+# %% [markdown]
+# ## (d) Heat-maps after the last iteration, 5 cm cells (paper Fig. heat-maps)
+
+# %%
+fig, _ = figure_heatmaps(theta)
+fig
+
+# %% [markdown]
+# ## (e) The eye-contact social rule (paper Fig. social rule)
+
+# %%
+fig, _ = figure_social_rule(eye_contact_theta(config))
+fig

@@ -1,0 +1,86 @@
+# %% [markdown]
+# # 7 · A social rule as prior knowledge: wait for eye contact
+#
+# The STA can carry prior knowledge (Sec. V-B): θ0 is fitted on a D0 where every action is labelled while
+# the human looks at the robot, but only head rotations and the null action while the human looks away.
+# Arm and hand actions then have low affordance without eye contact, so UCT rarely expands them there.
+
+# %% tags=["parameters"]
+import os
+
+FAST = os.environ.get("PISTAM_FAST") == "1"
+SEED = 0
+
+# %%
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("RERUN_NOTEBOOK_ASSET", "inline")
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pistam.config import Config
+from pistam.datasets import NO_EYE_CONTACT_ACTIONS, initial_dataset
+from pistam.env import ACTION_NAMES, HandoverEnv
+from pistam.figures import eye_contact_theta, figure_social_rule, social_rule_log_affordances
+from pistam.loop import run
+from pistam.record import RerunObserver, show_inline
+from pistam.sta import legal_actions
+
+config = (Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)).replace(prior="eye_contact")
+
+# %% [markdown]
+# ## The prior D0
+
+# %%
+d0 = initial_dataset(
+    HandoverEnv(), prior="eye_contact", per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
+)
+looking = d0["attention"] > 0.5
+pd.DataFrame(
+    {
+        "eye contact": d0[looking]["action"].map(dict(enumerate(ACTION_NAMES))).value_counts().sort_index(),
+        "no eye contact": d0[~looking]["action"].map(dict(enumerate(ACTION_NAMES))).value_counts().sort_index(),
+    }
+).fillna(0).astype(int).T
+
+# %% [markdown]
+# ## θ0 without and with eye contact (paper Fig. social rule)
+
+# %%
+theta = eye_contact_theta(config)
+fig, _ = figure_social_rule(theta)
+fig
+
+# %% [markdown]
+# ## What that does to the legal set (Eq. 2, ε = 0)
+
+# %%
+log_f = social_rule_log_affordances(theta)
+for name, attention in (("no eye contact", False), ("eye contact", True)):
+    legal = legal_actions(log_f[attention], epsilon=0.0, rng=np.random.default_rng(SEED))
+    allowed = set(NO_EYE_CONTACT_ACTIONS)
+    print(
+        f"{name:15s} legal: {[ACTION_NAMES[a] for a in legal.legal_indices]}; "
+        f"outside head/null: {sum(a not in allowed for a in legal.legal_indices)}"
+    )
+
+# %% [markdown]
+# ## π-STAM with the eye-contact prior
+# How often does the learned policy close a hand while the human looks away, compared with how often it does
+# so with eye contact?
+
+# %%
+path = Path("../recordings/notebooks/07_eye_contact.rrd")
+result = run(config, "pistam", d0=d0, observer=RerunObserver(path), progress=False)
+data = result.dataset[result.dataset.source == "uct"]
+hands = data["action"].map(dict(enumerate(ACTION_NAMES))).str.contains("H-C")
+print(result.iterations[["iteration", "reward_mean", "expanded_affordance", "expanded_random"]])
+print(
+    f"UCT labels closing a hand: {hands[data.attention > 0.5].mean():.2f} with eye contact, "
+    f"{hands[data.attention < 0.5].mean():.2f} without (of {len(data)} labels)"
+)
+
+# %%
+show_inline(path)
