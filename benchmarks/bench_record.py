@@ -1,6 +1,7 @@
 """What recording costs: one run per algorithm with RerunObserver and one without, in the same process.
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/bench_record.py [--repeats 1] [--frames-trials 1] [--out DIR]
+        [--rollin-steps 6] [--trials 3] [--iterations 1]      (--rollin-steps 30 --trials 10: the paper's T)
 
 Prints each run's wall time with and without recording, their ratio (target ≤ 1.15) and the ``.rrd`` sizes.
 Runs alternate (off, on, off, on, …) so that drift on a shared machine hits both sides alike.
@@ -27,24 +28,28 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--frames-trials", type=int, default=1)
     parser.add_argument("--out", type=Path, default=None, help="keep the recordings here (default: a temp dir)")
+    parser.add_argument("--rollin-steps", type=int, default=CONFIG.rollin_steps)
+    parser.add_argument("--trials", type=int, default=CONFIG.trials)
+    parser.add_argument("--iterations", type=int, default=CONFIG.iterations)
     args = parser.parse_args()
+    config = CONFIG.replace(rollin_steps=args.rollin_steps, trials=args.trials, iterations=args.iterations)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench_record_"))
     env = HandoverEnv(max_steps=CONFIG.max_steps)
     d0 = initial_dataset(
         env, prior=CONFIG.prior, per_action=CONFIG.d0_per_action, walk=CONFIG.d0_walk, seed=CONFIG.seed
     )
     env.close()
-    run(CONFIG.replace(iterations=1, rollin_steps=1, trials=1), "pistam", d0=d0, progress=False)  # warm-up
-    print(f"config: {CONFIG}")
+    run(config.replace(iterations=1, rollin_steps=1, trials=1), "pistam", d0=d0, progress=False)  # warm-up
+    print(f"config: {config}")
     total = {"off": 0.0, "on": 0.0}
-    for algorithm in CONFIG.algorithms:
+    for algorithm in config.algorithms:
         times = {"off": [], "on": []}
         for _ in range(args.repeats):
             for mode in ("off", "on"):
                 path = out / f"{algorithm}.rrd"
                 observer = RerunObserver(path, frames_trials=args.frames_trials) if mode == "on" else None
                 started = time.perf_counter()
-                run(CONFIG, algorithm, d0=d0, observer=observer, progress=False)
+                run(config, algorithm, d0=d0, observer=observer, progress=False)
                 times[mode].append(time.perf_counter() - started)
         off, on = min(times["off"]), min(times["on"])
         total["off"] += off

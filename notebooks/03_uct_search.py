@@ -23,12 +23,11 @@ import pandas as pd
 
 from pistam.config import Config
 from pistam.datasets import initial_dataset
-from pistam.env import ACTION_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
+from pistam.env import ACTION_NAMES, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
-from pistam.loop import fit_models
+from pistam.loop import fit_models, search_state
 from pistam.record import RerunObserver, show_inline
-from pistam.sta import REASON_NAMES, all_legal, legal_actions, log_affordances
-from pistam.uct import search, search_rng
+from pistam.sta import REASON_NAMES
 
 config = Config.quick() if FAST else Config()
 env = HandoverEnv()
@@ -39,21 +38,12 @@ sim = HandoverSimulator(env)
 
 # %% [markdown]
 # ## The π-STAM search (legal actions from θ0, ε = 0.3)
+# `search_state` builds the legal function — `legal_actions(log_affordances(θ, s), ε, rng)` for π-STAM, every
+# action for the baseline — and calls `pistam.uct.search` with the config's H, C, budget and ρ; its random
+# generator is `search_rng(seed, iteration, t)`, shared by UCT and the ε draws.
 
 # %%
-rng = search_rng(SEED, 1, 1)
-pistam = search(
-    sim,
-    lambda x: legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng),
-    rng,
-    horizon=config.horizon,
-    exploration=config.exploration,
-    simulations_per_legal=config.simulations_per_legal,
-    scale=FEATURE_SCALE,
-    rho=config.rho,
-    final_exploration=config.final_exploration,
-    record_trace=True,
-)
+pistam = search_state(sim, config, "pistam", theta, iteration=1, t=1, record_trace=True)
 rows = []
 for level in pistam.trace:
     legal = level.root_legal
@@ -90,20 +80,7 @@ pd.DataFrame(
 # ## The same search with every action legal (the baseline)
 
 # %%
-everyone = all_legal(N_ACTIONS)
-rng = search_rng(SEED, 1, 1)
-baseline = search(
-    sim,
-    lambda x: everyone,
-    rng,
-    horizon=config.horizon,
-    exploration=config.exploration,
-    simulations_per_legal=config.simulations_per_legal,
-    scale=FEATURE_SCALE,
-    rho=config.rho,
-    final_exploration=config.final_exploration,
-    record_trace=True,
-)
+baseline = search_state(sim, config, "baseline", None, iteration=1, t=1, record_trace=True)
 pd.DataFrame(
     {
         "π-STAM": {

@@ -24,10 +24,8 @@ from pistam.config import Config
 from pistam.datasets import initial_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
-from pistam.loop import fit_models
+from pistam.loop import fit_models, search_state
 from pistam.similarity import near_mask
-from pistam.sta import legal_actions, log_affordances
-from pistam.uct import search, search_rng
 
 config = Config.quick() if FAST else Config()
 env = HandoverEnv()
@@ -46,18 +44,7 @@ env.reset(seed=SEED)
 log = []
 for t in range(1, SEARCHES + 1):
     env.step(ACTION_NAMES.index("B-F") if t % 2 else ACTION_NAMES.index("B-N"))
-    rng = search_rng(SEED, 1, t)
-    result = search(
-        sim,
-        lambda x, rng=rng: legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng),
-        rng,
-        horizon=config.horizon,
-        exploration=config.exploration,
-        simulations_per_legal=config.simulations_per_legal,
-        scale=FEATURE_SCALE,
-        rho=config.rho,
-        final_exploration=config.final_exploration,
-    )
+    result = search_state(sim, config, "pistam", theta, iteration=1, t=t)
     new = pairs_to_frame(
         result.states,
         result.actions,

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from pistam.env import HandoverEnv
-from pistam.env.features import CAMERAS
 from pistam.events import Observer
 
 
@@ -57,7 +56,6 @@ def run_trial(
         obs, reward, terminated, truncated, info = env.step(action)
         states.append(obs)
         rewards.append(reward)
-        frames = {c: env.render_camera(c) for c in CAMERAS} if observer.wants_frames else None
         observer.trial_step(
             algorithm=algorithm,
             iteration=iteration,
@@ -67,7 +65,6 @@ def run_trial(
             action=action,
             reward=reward,
             env=env,
-            frames=frames,
         )
         if terminated or truncated:
             success = bool(info["success"])

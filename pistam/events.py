@@ -16,8 +16,6 @@ class Observer:
 
     wants_trace: bool = False
     """If True, the loop asks UCT for full traces (every expansion, rollout and mask) to pass on."""
-    wants_frames: bool = False
-    """If True, evaluation trials render the robot's camera images and pass them to ``trial_step``."""
 
     def run_started(self, *, algorithm: str, config: Any, env: Any) -> None:
         """A run of ``algorithm`` ("pistam" or "baseline") begins on ``env`` (a HandoverEnv)."""
@@ -47,9 +45,8 @@ class Observer:
         action: int,
         reward: float,
         env: Any,
-        frames: dict[str, np.ndarray] | None,
     ) -> None:
-        """One step of an evaluation trial of π_i (``frames``: camera name → RGB image, if wanted)."""
+        """One step of an evaluation trial of π_i; ``env`` is live (an observer may render it here)."""
 
     def trial_done(self, *, algorithm: str, iteration: int, trial: int, result: Any) -> None:
         """An evaluation trial finished; ``result`` is a ``pistam.evaluate.Trial``."""

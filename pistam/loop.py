@@ -34,7 +34,7 @@ from pistam.evaluate import evaluate, greedy
 from pistam.events import Observer
 from pistam.policy import GMMPolicy
 from pistam.sta import Theta, all_legal, fit_theta, legal_actions, log_affordances
-from pistam.uct import SearchResult, search, search_rng
+from pistam.uct import LegalFn, SearchResult, search, search_rng
 
 ALGORITHMS = ("pistam", "baseline")
 
@@ -96,6 +96,46 @@ def _search_row(algorithm: str, iteration: int, t: int, result: SearchResult) ->
     )
 
 
+def legal_function(algorithm: str, theta: Theta | None, *, epsilon: float, rng: np.random.Generator) -> LegalFn:
+    """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM, all 27 for the baseline."""
+    if algorithm == "baseline":
+        everyone = all_legal(N_ACTIONS)
+        return lambda features: everyone
+    if algorithm != "pistam":
+        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    return lambda features: legal_actions(log_affordances(theta, features), epsilon=epsilon, rng=rng)
+
+
+def search_state(
+    sim: HandoverSimulator,
+    config: Config,
+    algorithm: str,
+    theta: Theta | None,
+    *,
+    iteration: int,
+    t: int,
+    record_trace: bool = False,
+) -> SearchResult:
+    """UCT at the simulator's state with the config's settings; randomness from ``search_rng(seed, i, t)``.
+
+    One Generator serves the search and the ε-legalisation of Eq. 2, so the result depends only on
+    (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
+    """
+    rng = search_rng(config.seed, iteration, t)
+    return search(
+        sim,
+        legal_function(algorithm, theta, epsilon=config.epsilon, rng=rng),
+        rng,
+        horizon=config.horizon,
+        exploration=config.exploration,
+        simulations_per_legal=config.simulations_per_legal,
+        scale=FEATURE_SCALE,
+        rho=config.rho,
+        final_exploration=config.final_exploration,
+        record_trace=record_trace,
+    )
+
+
 def improve(
     env: HandoverEnv,
     dataset: pd.DataFrame,
@@ -112,7 +152,6 @@ def improve(
     Returns the aggregated dataset and one statistics row per search.
     """
     i, sim = iteration, HandoverSimulator(env)
-    everyone_legal = all_legal(N_ACTIONS)
     rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
     obs, _ = env.reset(seed=_seed(config.seed, i, 0))
     rows = []
@@ -125,28 +164,7 @@ def improve(
         observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
             obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
-        rng = search_rng(config.seed, i, t)
-        if algorithm == "pistam":
-
-            def legal_fn(x, rng=rng):
-                return legal_actions(log_affordances(theta, x), epsilon=config.epsilon, rng=rng)
-        else:
-
-            def legal_fn(x):
-                return everyone_legal
-
-        result = search(
-            sim,
-            legal_fn,
-            rng,
-            horizon=config.horizon,
-            exploration=config.exploration,
-            simulations_per_legal=config.simulations_per_legal,
-            scale=FEATURE_SCALE,
-            rho=config.rho,
-            final_exploration=config.final_exploration,
-            record_trace=observer.wants_trace,
-        )
+        result = search_state(sim, config, algorithm, theta, iteration=i, t=t, record_trace=observer.wants_trace)
         observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
         rows.append(_search_row(algorithm, i, t, result))
         new = pairs_to_frame(

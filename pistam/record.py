@@ -58,7 +58,6 @@ from pistam.record_scene import (
     FrameRenderer,
     PoseBuffer,
     ball_pixels,
-    encode_jpeg,
     log_cameras,
     log_geometry,
     world_points,
@@ -160,7 +159,6 @@ class RerunObserver(Observer):
     """
 
     wants_trace = True
-    wants_frames = False  # frames are rendered here, for the first ``frames_trials`` trials only
 
     def __init__(
         self,
@@ -317,13 +315,11 @@ class RerunObserver(Observer):
 
     # -- evaluation ----------------------------------------------------------------------------------------
 
-    def trial_step(self, *, algorithm, iteration, trial, step, features, action, reward, env, frames) -> None:
+    def trial_step(self, *, algorithm, iteration, trial, step, features, action, reward, env) -> None:
         if trial < self.scene_trials:
             self._poses.add(env.data)
         images = {}
-        if frames is not None and trial < self.frames_trials:
-            images = {cam: encode_jpeg(frames[cam]) for cam in CAMERAS}
-        elif trial < self.frames_trials and (step - 1) % self.frame_every == 0:
+        if trial < self.frames_trials and (step - 1) % self.frame_every == 0:
             if self._renderer is None:
                 self._renderer = FrameRenderer(env.model, self._height, self._width)
             images = {cam: self._renderer.jpeg(env.data, cam) for cam in CAMERAS}

@@ -156,13 +156,9 @@ class FrameRenderer:
         self.quality = quality
 
     def jpeg(self, data: mujoco.MjData, camera: str) -> bytes:
-        from PIL import Image
-
         self.renderer.update_scene(data, camera=camera)
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        out = io.BytesIO()
-        Image.fromarray(self.renderer.render()).save(out, format="JPEG", quality=self.quality)
-        return out.getvalue()
+        return encode_jpeg(self.renderer.render(), self.quality)
 
     def close(self) -> None:
         self.renderer.close()

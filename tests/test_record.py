@@ -44,7 +44,6 @@ class Tee(Observer):
     def __init__(self, *observers: Observer) -> None:
         self.observers = observers
         self.wants_trace = any(o.wants_trace for o in observers)
-        self.wants_frames = any(o.wants_frames for o in observers)
         for name in EVENTS:
             setattr(self, name, self._forward(name))
 
