@@ -3,6 +3,11 @@
 ``import pistam`` registers the Gymnasium environment ``pistam/Handover-v0``.
 """
 
+import os
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # off-screen rendering on a machine without a screen (set before mujoco loads)
+
 import gymnasium as gym
 
 __version__ = "0.1.0"

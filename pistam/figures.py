@@ -51,6 +51,8 @@ HEATMAP_DYNAMIC_RANGE = 500.0
 
 θ's log-densities fall by thousands of nats within 30 cm of its data (narrow Gaussians in 36 features); at
 50 nats only the 2–6 cells nearest the data are coloured, at 500 the shape of the afforded region shows."""
+RELATIVE_DYNAMIC_RANGE = 50.0
+"""Nats below the most afforded action of a cell that the relative heat-maps colour."""
 HEATMAP_CMAP = "jet"
 """Red high, blue low, as in the paper's heat-maps."""
 SOCIAL_RULE_FLOOR = 1000.0
@@ -61,7 +63,7 @@ SOCIAL_RULE_BASE_XY = (-REFERENCE_START["distance"], 0.0)
 The eye-contact D0 holds Δ starts plus short random walks (base x ≈ −0.69 … −0.37 m at the default config), so
 this is where θ0 encodes the rule; nearer the ball (e.g. x = −0.20, reach distance) θ0 only extrapolates.
 """
-FIGURES = ("rewards", "expanded", "time", "heatmaps", "social_rule")
+FIGURES = ("rewards", "expanded", "time", "heatmaps", "heatmaps_relative", "social_rule")
 """The figure names ``write_figures`` writes, one ``<name>.png`` each."""
 
 
@@ -258,13 +260,26 @@ def clipped_log_map(heatmap: HeatMap, dynamic_range: float = HEATMAP_DYNAMIC_RAN
     return np.clip(lv - top, -dynamic_range, 0.0)
 
 
+def relative_log_map(maps: Sequence[HeatMap], action: int, dynamic_range: float = RELATIVE_DYNAMIC_RANGE) -> np.ndarray:
+    """``(ny, nx)`` log f_a − max_b log f_b per cell (0 where a is the most afforded action), clipped below.
+
+    This is the quantity Eq. 2 thresholds: a cell is legal by affordance for ``a`` where it is > −log 2.
+    """
+    stack = np.stack([m.log_values for m in maps])
+    best = np.max(stack, axis=0)
+    with np.errstate(invalid="ignore"):
+        rel = np.where(np.isfinite(best), stack[action] - best, -np.inf)
+    return np.clip(rel, -dynamic_range, 0.0)
+
+
 def figure_heatmaps(
     theta: Theta,
     actions: Sequence[str] = HEATMAP_ACTIONS,
     *,
-    dynamic_range: float = HEATMAP_DYNAMIC_RANGE,
+    dynamic_range: float | None = None,
     attention: bool = True,
     env: HandoverEnv | None = None,
+    relative: bool = False,
 ) -> tuple[Figure, dict[str, Axes]]:
     """Spatial affordance of ``actions`` over robot base positions (paper Fig. heat-maps: B-F, H-R, H-U).
 
@@ -276,14 +291,21 @@ def figure_heatmaps(
     Δ, the start distribution (45–60 cm in front of the ball, ±5 cm lateral). Axes: action name → Axes,
     each holding one image of the map's ``(ny, nx)`` grid.
     """
+    if dynamic_range is None:
+        dynamic_range = RELATIVE_DYNAMIC_RANGE if relative else HEATMAP_DYNAMIC_RANGE
     maps = affordance_heatmaps(theta, attention=attention, env=env)
     fig = Figure(figsize=(4.0 * len(actions) + 1.0, 4.0), layout="constrained")
     panels = np.atleast_1d(fig.subplots(1, len(actions), sharey=True))
     axes, image = {}, None
     for ax, action in zip(panels, actions, strict=True):
         heatmap = maps[action_index(action)]
+        shown = (
+            relative_log_map(maps, heatmap.action, dynamic_range)
+            if relative
+            else clipped_log_map(heatmap, dynamic_range)
+        )
         image = ax.imshow(
-            clipped_log_map(heatmap, dynamic_range),
+            shown,
             origin="lower",
             extent=heatmap.extent,
             cmap=HEATMAP_CMAP,
@@ -313,9 +335,14 @@ def figure_heatmaps(
         axes[action] = ax
     panels[0].set_ylabel("Base y relative to the ball (m)")
     colourbar = fig.colorbar(image, ax=list(panels), shrink=0.85)
-    colourbar.set_label(f"log f − max log f (nats), clipped at −{dynamic_range:g}")
+    if relative:
+        colourbar.set_label(f"log f_a − max_b log f_b per cell (nats), clipped at −{dynamic_range:g}")
+        colourbar.ax.axhline(-np.log(2.0), color="white", linewidth=2)
+    else:
+        colourbar.set_label(f"log f − max log f (nats), clipped at −{dynamic_range:g}")
     attention_word = "eye contact" if attention else "no eye contact"
-    fig.suptitle(f"Spatial affordances over base positions, 5 cm cells ({attention_word}; dashed: Δ)")
+    what = "relative to the most afforded action in each cell (white line: Eq. 2's ½)" if relative else "density"
+    fig.suptitle(f"Spatial affordances over base positions, 5 cm cells: {what} ({attention_word}; dashed: Δ)")
     return fig, axes
 
 
@@ -411,7 +438,9 @@ def write_figures(
     config: Config,
     dpi: int = 150,
 ) -> dict[str, Path]:
-    """All five figures as ``out_dir/figures/<name>.png`` (names ``FIGURES``); returns name → path.
+    """The five paper figures as ``out_dir/figures/<name>.png`` (names ``FIGURES``); returns name → path.
+
+    The heat-maps come twice: the density f_a itself and relative to the most afforded action per cell.
 
     ``tables``: the trials, searches and iterations tables; ``runs``: algorithm → ``RunResult`` (the
     heat-maps use the θ after the last iteration of ``runs["pistam"]``, else of the first run given);
@@ -428,6 +457,7 @@ def write_figures(
             "expanded": figure_expanded(tables["searches"]),
             "time": figure_time(tables["iterations"]),
             "heatmaps": figure_heatmaps(theta, env=env),
+            "heatmaps_relative": figure_heatmaps(theta, env=env, relative=True),
             "social_rule": figure_social_rule(eye_contact_theta(config), env=env),
         }
     finally:

@@ -9,8 +9,8 @@
             D ← aggregate(D, D_new, ρ)                        (near-duplicate states replaced)
         train π_i and θ_i on D                                (Eq. 3)
 
-π̃_{i-1} samples its action from the classifier's class posterior (a stochastic roll-in, so that the T
-states of an iteration are not one repeated greedy loop); evaluation uses the greedy π_i. The searches of
+π̃_{i-1} samples its action from the classifier's class posterior; evaluation uses the greedy π_i. (The GMM
+posteriors over 36 features are nearly one-hot, so in practice the roll-in is close to greedy.) The searches of
 iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of Eq. 2.
 """
 

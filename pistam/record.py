@@ -44,9 +44,11 @@ from __future__ import annotations
 
 import datetime
 import hashlib
+import warnings
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -321,8 +323,17 @@ class RerunObserver(Observer):
         images = {}
         if trial < self.frames_trials and (step - 1) % self.frame_every == 0:
             if self._renderer is None:
-                self._renderer = FrameRenderer(env.model, self._height, self._width)
-            images = {cam: self._renderer.jpeg(env.data, cam) for cam in CAMERAS}
+                try:
+                    self._renderer = FrameRenderer(env.model, self._height, self._width)
+                except mujoco.FatalError as error:  # no OpenGL here: record everything but the images
+                    warnings.warn(
+                        f"camera images are not recorded: MuJoCo cannot render ({error}); "
+                        "set MUJOCO_GL=egl (or osmesa) for off-screen rendering",
+                        stacklevel=2,
+                    )
+                    self.frames_trials = 0
+            if self._renderer is not None:
+                images = {cam: self._renderer.jpeg(env.data, cam) for cam in CAMERAS}
         if images:
             self._time(iteration=iteration, trial=trial, episode_step=step)
             self.rec.set_time("sim_time", duration=step * self._dt)

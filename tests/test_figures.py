@@ -36,9 +36,10 @@ def _heights(container):
     return np.array([bar.get_height() for bar in container])
 
 
-def test_write_figures_writes_five_pngs_atomically(experiment):
+def test_write_figures_writes_every_figure_as_png_atomically(experiment):
     _, exp = experiment
     assert set(exp.figures) == set(figures.FIGURES)
+    assert {"rewards", "expanded", "time", "heatmaps", "social_rule"} <= set(figures.FIGURES)
     folder = exp.out_dir / "figures"
     for name, path in exp.figures.items():
         assert path == folder / f"{name}.png"
@@ -138,3 +139,20 @@ def test_eye_contact_prior_keeps_arm_and_hand_actions_below_head_and_null_withou
     """Without eye contact the prior's D0 labels only head rotations and B-N, so one of them is the maximum."""
     values = figures.social_rule_log_affordances(eye_contact)
     assert ACTION_NAMES[int(np.argmax(values[False]))] in ("H-L", "H-R", "H-U", "H-D", "B-N")
+
+
+def test_relative_heatmaps_mark_exactly_the_affordance_legal_cells(experiment):
+    _, exp = experiment
+    theta = exp.runs["pistam"].theta
+    maps = affordance_heatmaps(theta)
+    _, axes = figures.figure_heatmaps(theta, relative=True)
+    stack = np.stack([m.log_values for m in maps])
+    for name, ax in axes.items():
+        a = ACTION_NAMES.index(name)
+        (image,) = ax.images
+        shown = np.asarray(image.get_array())
+        np.testing.assert_array_equal(shown, figures.relative_log_map(maps, a))
+        legal = stack[a] > stack.max(axis=0) - np.log(2.0)  # Eq. 2 with ε = 0, cell by cell
+        np.testing.assert_array_equal(shown > -np.log(2.0), legal)
+    best = np.argmax(stack, axis=0)
+    assert np.array_equal(figures.relative_log_map(maps, int(best[0, 0]))[0, 0], 0.0)
