@@ -69,6 +69,15 @@ fig, _ = figure_heatmaps(theta)
 fig
 
 # %% [markdown]
+# The density f_a shows where θ has data for an action. Relative to the most afforded action of each cell —
+# the quantity Eq. 2 thresholds (legal where above log ½) — the same θ shows where each action is *the* thing
+# to do.
+
+# %%
+fig, _ = figure_heatmaps(theta, relative=True)
+fig
+
+# %% [markdown]
 # ## (e) The eye-contact social rule (paper Fig. social rule)
 
 # %%
