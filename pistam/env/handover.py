@@ -351,11 +351,14 @@ class HandoverEnv(gym.Env):
         lo, hi = self.model.actuator_ctrlrange[adr]
         self.data.ctrl[adr] = min(max(value, lo), hi)
 
-    def _reach(self, side: str, step_base: np.ndarray, iterations: int = 30, damping: float = 0.02) -> None:
+    def _reach(
+        self, side: str, step_base: np.ndarray, iterations: int = 30, damping: float = 0.02, tolerance: float = 5e-4
+    ) -> None:
         """Move the arm's joint targets so its grasp point moves by ``step_base`` (m, base frame).
 
-        Damped least squares on the four arm joints, from the commanded posture with the current base pose;
-        joint limits are respected by clipping, so an unreachable target moves the hand as far as it can.
+        Damped least squares on the four arm joints, from the commanded posture with the current base pose,
+        until the grasp point is within ``tolerance`` of the target or stops getting closer; joint limits are
+        respected by clipping, so an unreachable target moves the hand as far as it can.
         """
         m, s = self.model, self._scratch
         s.qpos[:] = self.data.qpos
@@ -371,14 +374,18 @@ class HandoverEnv(gym.Env):
         base_rot = s.xmat[m.body("base").id].reshape(3, 3)
         target = s.site_xpos[site] + base_rot @ step_base
         jac = np.zeros((3, m.nv))
+        damped = damping**2 * np.eye(3)
+        previous = np.inf
         for _ in range(iterations):
             err = target - s.site_xpos[site]
-            if np.linalg.norm(err) < 1e-4:
+            distance = float(np.sqrt(err @ err))
+            if distance < tolerance or distance > previous - 1e-5:  # there, or stuck at a joint limit
                 break
+            previous = distance
             mujoco.mj_comPos(m, s)
             mujoco.mj_jacSite(m, s, jac, None, site)
             j = jac[:, dofs]
-            dq = j.T @ np.linalg.solve(j @ j.T + damping**2 * np.eye(3), err)
+            dq = j.T @ np.linalg.solve(j @ j.T + damped, err)
             q = np.clip(q + dq, lo, hi)
             s.qpos[adrs] = q
             mujoco.mj_kinematics(m, s)
