@@ -168,7 +168,7 @@ class RerunObserver(Observer):
         *,
         frames_trials: int = 1,
         scene_trials: int = 1,
-        frame_every: int = 3,
+        frame_every: int = 5,
         heatmap_nats: float = 20.0,
         timings: bool = False,
     ) -> None:
