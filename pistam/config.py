@@ -45,6 +45,9 @@ class Config:
     """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself."""
     prior: str = "random"
     """D0: "random" (labels uniform) or "eye_contact" (only head rotations and null without eye contact)."""
+    policy_data: str = "all"
+    """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
+    there are any (D0's random labels then shape θ but no longer the policy)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -91,6 +94,7 @@ class Config:
         need(self.rho > 0.0, "rho", "> 0")
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
         need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
+        need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
         need(
             len(self.algorithms) >= 1 and all(a in ("pistam", "baseline") for a in self.algorithms),
             "algorithms",

@@ -62,12 +62,19 @@ def _seed(*words: int) -> int:
 
 
 def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[GMMPolicy, Theta]:
-    """π_i (GMM classifier) and θ_i (Eq. 3) on the aggregated dataset."""
+    """π_i (GMM classifier) and θ_i (Eq. 3) on the aggregated dataset.
+
+    θ always sees all of D. The policy sees all of D too (Algorithm 1), unless ``config.policy_data`` is
+    "searched": then, once searches have labelled states, it is trained on those pairs alone, not on D0's.
+    """
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     y = dataset["action"].to_numpy(dtype=np.int64)
+    rows = np.ones(len(dataset), dtype=bool)
+    if config.policy_data == "searched" and "source" in dataset.columns and (dataset["source"] == "uct").any():
+        rows = (dataset["source"] == "uct").to_numpy()
     policy = GMMPolicy(
         k_max=config.k_max, reg_covar=config.reg_covar, random_state=_seed(config.seed, iteration, 1)
-    ).fit(x, y)
+    ).fit(x[rows], y[rows])
     theta = fit_theta(
         x,
         y,

@@ -120,3 +120,22 @@ def test_bad_config_gets_one_clear_error(tmp_path):
     bad.write_text(json.dumps({"horizont": 4}))
     with pytest.raises(ValueError, match="unknown config fields"):
         Config.load(bad)
+
+
+def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
+    from pistam.loop import fit_models
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(60, len(FEATURE_NAMES)))
+    frame = pd.DataFrame(x, columns=list(FEATURE_NAMES))
+    frame["action"] = np.r_[np.zeros(30, int), np.ones(30, int)]  # D0 says 0, the searches say 1
+    frame["source"] = ["d0"] * 30 + ["uct"] * 30
+    all_policy, theta_all = fit_models(frame, Config(), 1)
+    searched_policy, theta_searched = fit_models(frame, Config(policy_data="searched"), 1)
+    assert list(all_policy.classes_) == [0, 1]
+    assert list(searched_policy.classes_) == [1]
+    assert np.array_equal(theta_all.n_samples, theta_searched.n_samples)  # θ sees all of D either way
+    d0_only = frame.iloc[:30]
+    assert list(fit_models(d0_only, Config(policy_data="searched"), 0)[0].classes_) == [0]  # π0 still on D0
+    with pytest.raises(ValueError, match="policy_data"):
+        Config(policy_data="demonstrations")
