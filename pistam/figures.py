@@ -30,7 +30,7 @@ from pistam.config import Config
 from pistam.datasets import initial_dataset
 from pistam.env import ACTION_LABELS, ACTION_NAMES, HandoverEnv, action_index
 from pistam.env.handover import START_DISTANCE, START_LATERAL
-from pistam.heatmaps import REFERENCE_START, affordance_heatmaps, reference_states
+from pistam.heatmaps import REFERENCE_START, affordance_heatmaps, reference_robot_states
 from pistam.loop import fit_models
 from pistam.sta import HeatMap, Theta, log_affordances
 
@@ -370,7 +370,7 @@ def social_rule_log_affordances(
 ) -> dict[bool, np.ndarray]:
     """``{attention: (A,) log f_a(s)}`` at the reference robot with its base at ``base_xy``, attention off/on."""
     xy = np.asarray(base_xy, dtype=np.float64).reshape(1, 2)
-    return {att: log_affordances(theta, reference_states(xy, attention=att, env=env))[0] for att in (False, True)}
+    return {att: log_affordances(theta, reference_robot_states(xy, attention=att, env=env))[0] for att in (False, True)}
 
 
 def figure_social_rule(

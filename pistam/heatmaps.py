@@ -17,7 +17,7 @@ REFERENCE_START = {"distance": 0.525, "lateral": 0.0, "heading": 0.0}
 """The heat-maps' reference: the centre of the start distribution Δ."""
 
 
-def reference_states(xy: np.ndarray, *, attention: bool = True, env: HandoverEnv | None = None) -> np.ndarray:
+def reference_robot_states(xy: np.ndarray, *, attention: bool = True, env: HandoverEnv | None = None) -> np.ndarray:
     """(m, D) states of the reference robot with its base at ``xy`` (m, (m, 2), relative to the ball).
 
     Uses (and resets) ``env`` if given, else a private environment.
@@ -42,5 +42,5 @@ def affordance_heatmaps(
 ) -> list[HeatMap]:
     """One 5 cm heat-map per action for ``theta`` (index = action)."""
     return affordance_grids(
-        theta, lambda xy: reference_states(xy, attention=attention, env=env), extent=extent, cell=cell
+        theta, lambda xy: reference_robot_states(xy, attention=attention, env=env), extent=extent, cell=cell
     )
