@@ -13,8 +13,7 @@ import argparse
 import pandas as pd
 
 from pistam.config import Config
-from pistam.datasets import initial_dataset
-from pistam.env import HandoverEnv
+from pistam.datasets import config_dataset
 from pistam.loop import run
 
 
@@ -32,9 +31,7 @@ def main() -> None:
         trial_steps=10,
         record=False,
     )
-    d0 = initial_dataset(
-        HandoverEnv(), prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-    )
+    d0 = config_dataset(config)
     runs = {a: run(config, a, d0=d0, progress=False).iterations for a in ("pistam", "baseline")}
     table = pd.concat(runs.values()).query("iteration > 0").set_index(["iteration", "algorithm"]).unstack()
     out = pd.DataFrame(

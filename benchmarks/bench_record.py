@@ -15,8 +15,7 @@ import time
 from pathlib import Path
 
 from pistam.config import Config
-from pistam.datasets import initial_dataset
-from pistam.env import HandoverEnv
+from pistam.datasets import config_dataset
 from pistam.loop import run
 from pistam.record import RerunObserver
 
@@ -34,11 +33,7 @@ def main() -> None:
     args = parser.parse_args()
     config = CONFIG.replace(rollin_steps=args.rollin_steps, trials=args.trials, iterations=args.iterations)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench_record_"))
-    env = HandoverEnv(max_steps=CONFIG.max_steps)
-    d0 = initial_dataset(
-        env, prior=CONFIG.prior, per_action=CONFIG.d0_per_action, walk=CONFIG.d0_walk, seed=CONFIG.seed
-    )
-    env.close()
+    d0 = config_dataset(config)
     run(config.replace(iterations=1, rollin_steps=1, trials=1), "pistam", d0=d0, progress=False)  # warm-up
     print(f"config: {config}")
     total = {"off": 0.0, "on": 0.0}

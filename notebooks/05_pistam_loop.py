@@ -20,15 +20,12 @@ from pathlib import Path
 import pandas as pd
 
 from pistam.config import Config
-from pistam.datasets import initial_dataset
-from pistam.env import HandoverEnv
+from pistam.datasets import config_dataset
 from pistam.loop import run
 from pistam.record import RerunObserver, show_inline
 
 config = (Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)).replace(record=True)
-d0 = initial_dataset(
-    HandoverEnv(), prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-)
+d0 = config_dataset(config)
 print(config)
 
 # %%

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from pistam.config import Config
-from pistam.datasets import NO_EYE_CONTACT_ACTIONS, initial_dataset
-from pistam.env import ACTION_NAMES, HandoverEnv
+from pistam.datasets import NO_EYE_CONTACT_ACTIONS, config_dataset
+from pistam.env import ACTION_NAMES
 from pistam.figures import eye_contact_theta, figure_social_rule, social_rule_log_affordances
 from pistam.loop import run
 from pistam.record import RerunObserver, show_inline
@@ -34,9 +34,7 @@ config = (Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10
 # ## The prior D0
 
 # %%
-d0 = initial_dataset(
-    HandoverEnv(), prior="eye_contact", per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-)
+d0 = config_dataset(config)
 looking = d0["attention"] > 0.5
 pd.DataFrame(
     {

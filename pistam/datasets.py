@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from pistam.aggregation import pairs_to_frame
+from pistam.config import Config
 from pistam.env import FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.actions import HEAD_ACTIONS
 
@@ -56,3 +57,19 @@ def initial_dataset(env: HandoverEnv, *, prior: str, per_action: int, walk: int,
     else:
         raise ValueError(f"prior must be 'random' or 'eye_contact', got {prior!r}")
     return pairs_to_frame(states, actions, FEATURE_NAMES, source="d0", iteration=0)
+
+
+def config_dataset(config: Config, env: HandoverEnv | None = None) -> pd.DataFrame:
+    """D0 as ``config`` describes it: its prior, size per action, walk length and seed.
+
+    Uses ``env`` if given (it is reset), else a private environment.
+    """
+    own = env is None
+    env = env or HandoverEnv(max_steps=config.max_steps)
+    try:
+        return initial_dataset(
+            env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
+        )
+    finally:
+        if own:
+            env.close()

@@ -9,8 +9,7 @@ import pandas as pd
 
 from pistam import artifacts
 from pistam.config import Config
-from pistam.datasets import initial_dataset
-from pistam.env import HandoverEnv
+from pistam.datasets import config_dataset
 from pistam.events import Observer
 from pistam.loop import RunResult, run
 
@@ -45,11 +44,7 @@ def reproduce(
     out_dir = Path(out_dir)
     recordings_dir = Path(recordings_dir) if recordings_dir is not None else out_dir / "recordings"
     artifacts.write_text(config.to_json(), out_dir / "config.json")
-    env = HandoverEnv(max_steps=config.max_steps)
-    d0 = initial_dataset(
-        env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-    )
-    env.close()
+    d0 = config_dataset(config)
     artifacts.write_parquet(d0, out_dir / "d0.parquet")
     runs, recordings = {}, {}
     for algorithm in config.algorithms:

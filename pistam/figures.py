@@ -27,7 +27,7 @@ from matplotlib.patches import Rectangle
 
 from pistam.artifacts import atomic_path
 from pistam.config import Config
-from pistam.datasets import initial_dataset
+from pistam.datasets import config_dataset
 from pistam.env import ACTION_LABELS, ACTION_NAMES, HandoverEnv, action_index
 from pistam.env.handover import START_DISTANCE, START_LATERAL
 from pistam.heatmaps import REFERENCE_START, affordance_heatmaps, reference_robot_states
@@ -355,14 +355,8 @@ def eye_contact_theta(config: Config) -> Theta:
     D0 from ``initial_dataset(prior="eye_contact")`` at ``config``'s D0 size, walk and seed (arm, hand and
     body actions only ever labelled while the human looks at the robot), fitted by ``fit_models`` (Eq. 3).
     """
-    env = HandoverEnv(max_steps=config.max_steps)
-    try:
-        d0 = initial_dataset(
-            env, prior="eye_contact", per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-        )
-    finally:
-        env.close()
-    return fit_models(d0, config.replace(prior="eye_contact"), 0)[1]
+    config = config.replace(prior="eye_contact")
+    return fit_models(config_dataset(config), config, 0)[1]
 
 
 def social_rule_log_affordances(

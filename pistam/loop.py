@@ -27,7 +27,7 @@ from tqdm.auto import tqdm
 from pistam import artifacts
 from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
 from pistam.config import Config
-from pistam.datasets import initial_dataset
+from pistam.datasets import config_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import evaluate, greedy
@@ -198,18 +198,15 @@ def run(
 ) -> RunResult:
     """Algorithm 1 with ``algorithm="pistam"`` (legal actions from θ, Eq. 2) or ``"baseline"`` (all legal).
 
-    ``d0`` defaults to ``initial_dataset`` of the config (pass it to share one D0 between algorithms).
+    ``d0`` defaults to ``config_dataset(config)`` (pass it to share one D0 between algorithms).
     With ``out_dir`` each iteration's dataset, θ and policy are written under ``out_dir/algorithm/``.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     observer = observer or Observer()
     env = HandoverEnv(max_steps=config.max_steps)
-    HandoverSimulator(env)
     if d0 is None:
-        d0 = initial_dataset(
-            env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed
-        )
+        d0 = config_dataset(config, env)
     folder = None if out_dir is None else Path(out_dir) / algorithm
     trial_seeds = [config.trial_seed + k for k in range(config.trials)]
     observer.run_started(algorithm=algorithm, config=config, env=env)
