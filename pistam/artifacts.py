@@ -55,7 +55,9 @@ def write_text(text: str, path: str | os.PathLike) -> None:
 
 
 def write_iteration(folder: Path, *, dataset: pd.DataFrame, theta, policy) -> None:
-    """One iteration's dataset (parquet), θ and policy (npz) under ``folder``."""
+    """One iteration's dataset (parquet), θ (npz) and policy (npz for the GMM, skops otherwise) under ``folder``."""
+    from pistam.policy import policy_file, save
+
     write_parquet(dataset, folder / "dataset.parquet")
     theta.save(folder / "theta.npz")
-    policy.save(folder / "policy.npz")
+    save(policy, folder / policy_file(policy))

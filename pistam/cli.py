@@ -2,6 +2,8 @@
 
 - ``pistam reproduce`` — π-STAM and the baseline with the paper's settings; tables, figures, recordings.
 - ``pistam train`` — one algorithm (π-STAM or the baseline) on a config.
+- ``pistam evaluate`` — the reference ladder (random, stand-still, scripted, UCT as the controller) and every
+  saved π_i of a run folder, on the run's trial seeds; writes ``ladder.parquet``.
 - ``pistam demo`` — one scripted handover episode.
 """
 
@@ -65,7 +67,13 @@ def _reproduce(args: argparse.Namespace) -> int:
     out, recordings = _paths(args, "reproduce" if len(config.algorithms) > 1 else config.algorithms[0])
     started = time.perf_counter()
     experiment = reproduce(
-        config, out, recordings_dir=recordings, figures=not args.no_figures, progress=not args.no_progress
+        config,
+        out,
+        recordings_dir=recordings,
+        figures=not args.no_figures,
+        progress=not args.no_progress,
+        ladder=not args.no_ladder,
+        workers=args.workers,
     )
     iterations = experiment.tables["iterations"]
     print(
@@ -73,12 +81,38 @@ def _reproduce(args: argparse.Namespace) -> int:
             ["algorithm", "iteration", "reward_mean", "reward_std", "success_rate", "expanded", "iteration_seconds"]
         ].to_string(index=False)
     )
+    if experiment.ladder is not None:
+        from pistam.ladder import format_ladder
+
+        print("reference ladder (mean reward per step, handovers):")
+        print(format_ladder(experiment.ladder))
     print(f"tables, datasets, θ, policies: {out}/")
     for name, path in experiment.figures.items():
         print(f"figure {name}: {path}")
     for name, path in experiment.recordings.items():
         print(f"recording {name}: {path}  (open with: rerun {path})")
     print(f"done in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from pistam import artifacts
+    from pistam.config import Config
+    from pistam.ladder import REFERENCES, format_ladder, ladder
+
+    run = Path(args.run) if args.run else None
+    if run is not None and not (run / "config.json").is_file():
+        print(f"pistam evaluate: {run} is not a run folder (no config.json); run `pistam reproduce` first")
+        return 2
+    config = Config.load(run / "config.json") if run is not None else Config()
+    if args.trials is not None:
+        config = config.replace(trials=args.trials)
+    references = tuple(args.references.split(",")) if args.references else REFERENCES
+    table = ladder(config, run, references=references, workers=args.workers)
+    out = Path(args.out) if args.out else (run / "ladder.parquet" if run is not None else Path("ladder.parquet"))
+    artifacts.write_parquet(table, out)
+    print(format_ladder(table))
+    print(f"ladder: {out}")
     return 0
 
 
@@ -99,9 +133,18 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
+        p.add_argument("--no-ladder", action="store_true", help="do not evaluate the reference ladder")
+        p.add_argument("--workers", type=int, help="processes for the ladder's trials (default: all cores)")
         if name == "train":
             p.add_argument("--algorithm", choices=("pistam", "baseline"), default="pistam")
         p.set_defaults(func=_reproduce)
+    ev = sub.add_parser("evaluate", help="the reference ladder and every saved π_i of a run; writes ladder.parquet")
+    ev.add_argument("--run", help="a run folder (default: references only, on the default config)")
+    ev.add_argument("--references", help="comma-separated subset of random,stand_still,scripted,uct,uct_theta")
+    ev.add_argument("--trials", type=int, help="number of trials (default: the run's)")
+    ev.add_argument("--workers", type=int, help="processes for the trials (default: all cores)")
+    ev.add_argument("--out", help="where to write the table (default RUN/ladder.parquet)")
+    ev.set_defaults(func=_evaluate)
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=_demo)

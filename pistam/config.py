@@ -9,6 +9,8 @@ from pathlib import Path
 from typing import Any
 
 PRIORS = ("random", "eye_contact")
+ROLLOUTS = ("random", "null", "policy")
+POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 
 
 @dataclass(frozen=True)
@@ -24,8 +26,10 @@ class Config:
     iterations: int = 3
     """N, the number of policy-improvement iterations (paper: 3)."""
     rollin_steps: int = 30
-    """T, roll-in steps per iteration; one UCT search at each (30 × H = 120 new labels per iteration). The
-    paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~27)."""
+    """T, roll-in steps per roll-in; one UCT search at each (30 × H = 120 new labels per roll-in). The
+    paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~31)."""
+    rollins: int = 1
+    """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number)."""
     horizon: int = 4
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3
@@ -37,6 +41,12 @@ class Config:
     UCT would explore next, often not the best one; 0 takes the best mean value, as UCT usually does."""
     simulations_per_legal: int = 2
     """UCT simulations per level, per legal action of the level's root (the budget scales with |legal|)."""
+    rollout: str = "null"
+    """UCT's rollout policy after an expansion: "random" (uniformly random legal actions, the paper's UCT),
+    "null" (stand still: the value of a state is where its action leaves the robot), or "policy" (π_{i-1}
+    greedily, the paper's "policy-guided UCT" future work). Measured in the README: random rollouts close a
+    hand about one step in five (halving R), so their values are noise next to the 0.005–0.05 differences
+    between sibling actions, and UCT as the controller completes no handover; null rollouts complete them."""
     rho: float = 0.5
     """ρ of the state comparison, in units of one action step per feature (pistam.similarity)."""
     d0_per_action: int = 10
@@ -45,6 +55,10 @@ class Config:
     """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself."""
     prior: str = "random"
     """D0: "random" (labels uniform) or "eye_contact" (only head rotations and null without eye contact)."""
+    policy: str = "gmm"
+    """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification, Sec. V-A, on the
+    policy's state encoding, ``pistam.policy``), "gmm-raw" (the GMM on the 36 raw features), or a
+    scikit-learn classifier: "random_forest", "hist_gradient_boosting"."""
     policy_data: str = "all"
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
     there are any (D0's random labels then shape θ but no longer the policy)."""
@@ -60,6 +74,9 @@ class Config:
     """Covariance regularisation of every Gaussian, in standardised feature units."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search."""
+    present_reach: float = 0.10
+    """How far (m) the human brings the ball towards a near robot while looking at it (``Presentation``);
+    0 is a partner who holds the ball still at 0.56 m, reachable only from a base 10–14 cm away."""
     algorithms: tuple[str, ...] = ("pistam", "baseline")
     """Which algorithms the run executes: "pistam" (affordance-legal actions) and/or "baseline" (all legal)."""
     record: bool = True
@@ -95,6 +112,14 @@ class Config:
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
         need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
         need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
+        need(self.rollout in ROLLOUTS, "rollout", f"one of {ROLLOUTS}")
+        need(self.policy in POLICIES, "policy", f"one of {POLICIES}")
+        need(
+            isinstance(self.rollins, int) and not isinstance(self.rollins, bool) and self.rollins >= 1,
+            "rollins",
+            "an int >= 1",
+        )
+        need(0.0 <= self.present_reach <= 0.3, "present_reach", "in [0, 0.3] m")
         need(
             len(self.algorithms) >= 1 and all(a in ("pistam", "baseline") for a in self.algorithms),
             "algorithms",
@@ -116,6 +141,12 @@ class Config:
         )
         settings.update(overrides)
         return cls(**settings)
+
+    def make_env(self, **kwargs: Any):
+        """The handover world this config describes (its step limit and the human's presentation)."""
+        from pistam.env import HandoverEnv, Presentation
+
+        return HandoverEnv(max_steps=self.max_steps, presentation=Presentation(reach=self.present_reach), **kwargs)
 
     def replace(self, **changes: Any) -> Config:
         return dataclasses.replace(self, **changes)

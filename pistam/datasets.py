@@ -65,7 +65,7 @@ def config_dataset(config: Config, env: HandoverEnv | None = None) -> pd.DataFra
     Uses ``env`` if given (it is reset), else a private environment.
     """
     own = env is None
-    env = env or HandoverEnv(max_steps=config.max_steps)
+    env = env or config.make_env()
     try:
         return initial_dataset(
             env, prior=config.prior, per_action=config.d0_per_action, walk=config.d0_walk, seed=config.seed

@@ -25,6 +25,8 @@ class Experiment:
     tables: dict[str, pd.DataFrame]
     recordings: dict[str, Path]
     figures: dict[str, Path]
+    ladder: pd.DataFrame | None = None
+    """The reference ladder with every π_i (``pistam.ladder``), when it was evaluated."""
 
 
 def reproduce(
@@ -34,10 +36,15 @@ def reproduce(
     recordings_dir: str | Path | None = None,
     figures: bool = True,
     progress: bool = True,
+    ladder: bool = True,
+    workers: int | None = None,
 ) -> Experiment:
     """Run every algorithm of ``config`` and write ``config.json``, the tables (parquet), figures and ``.rrd``.
 
-    Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations}.parquet``, ``figures/*.png``,
+    With ``ladder`` the reference ladder and every saved π_i are evaluated (``pistam.ladder``, on ``workers``
+    processes) into ``ladder.parquet``, and the rewards figure draws the references.
+
+    Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations,ladder}.parquet``, ``figures/*.png``,
     ``<algorithm>/iteration_XX/{dataset.parquet,theta.npz,policy.npz}``; recordings go to
     ``recordings_dir/<algorithm>.rrd`` (default ``out_dir/recordings``).
     """
@@ -58,9 +65,15 @@ def reproduce(
     tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
     for name, frame in tables.items():
         artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+    table = None
+    if ladder:
+        from pistam.ladder import ladder as reference_ladder
+
+        table = reference_ladder(config, out_dir, workers=workers)
+        artifacts.write_parquet(table, out_dir / "ladder.parquet")
     written = {}
     if figures:
         from pistam.figures import write_figures
 
-        written = write_figures(out_dir, tables=tables, runs=runs, config=config)
-    return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written)
+        written = write_figures(out_dir, tables=tables, runs=runs, config=config, ladder=table)
+    return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table)

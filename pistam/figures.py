@@ -104,16 +104,29 @@ def reward_statistics(trials: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"mean": grouped.mean(), "std": grouped.std(ddof=0)}).sort_index()
 
 
-def figure_rewards(trials: pd.DataFrame) -> tuple[Figure, dict[str, Axes]]:
+REFERENCE_STYLES = {
+    "scripted": ("scripted controller", "tab:green", "--"),
+    "uct": ("UCT as the controller (all legal)", "tab:purple", "-."),
+    "uct_theta": ("UCT as the controller (θ_N legal)", "tab:pink", "-."),
+    "stand_still": ("stand still (B-N)", "tab:gray", ":"),
+    "random": ("random actions", "black", ":"),
+}
+"""How ``figure_rewards`` draws each reference of the ladder: label, colour, line style."""
+
+
+def figure_rewards(trials: pd.DataFrame, ladder: pd.DataFrame | None = None) -> tuple[Figure, dict[str, Axes]]:
     """Normalised average reward ± std over the evaluation trials per iteration (paper Fig. rewards, (a)).
 
     ``trials`` is the trials table (one row per algorithm, iteration, trial). A trial's ``mean_reward`` is
     its mean per-step R(s) ∈ [0, 1], so the average over trials is already normalised. One line per
     algorithm through iterations 0…N (iteration 0: π0 trained on D0) with a ±1 std band (population std
     over trials). Axes: ``{"rewards": ax}``; the line of each algorithm is labelled ``ALGORITHM_LABELS``.
+
+    ``ladder`` (``pistam.ladder``), when given, adds each reference controller as a labelled horizontal line
+    (``REFERENCE_STYLES``) with its handovers, so the policies are seen against doing nothing and solving it.
     """
     stats = reward_statistics(trials)
-    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
     ax = fig.add_subplot()
     iterations: set[int] = set()
     for algorithm in _algorithms(stats.index.get_level_values("algorithm")):
@@ -126,13 +139,23 @@ def figure_rewards(trials: pd.DataFrame) -> tuple[Figure, dict[str, Axes]]:
         )
         ax.plot(x, s["mean"].to_numpy(), marker="o", color=colour, label=_label(algorithm))
     n_trials = trials.groupby(["algorithm", "iteration"]).size()
+    if ladder is not None:
+        for _, ref in ladder[ladder["controller"].isin(list(REFERENCE_STYLES))].iterrows():
+            label, colour, style = REFERENCE_STYLES[ref["controller"]]
+            ax.axhline(
+                ref["reward_mean"],
+                color=colour,
+                linestyle=style,
+                linewidth=1.2,
+                label=f"{label}: {ref['reward_mean']:.2f}, {ref['handovers']}/{ref['trials']} handovers",
+            )
     ax.set_xticks(sorted(iterations))
     ax.set_ylim(0.0, 1.0)
     ax.set_xlabel("Iteration (0: π₀ trained on D₀)")
     ax.set_ylabel("Normalised average reward")
     ax.set_title(f"Normalised average reward over {int(n_trials.max())} trials (simulation), ± std")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return fig, {"rewards": ax}
 
 
@@ -430,6 +453,7 @@ def write_figures(
     tables: Mapping[str, pd.DataFrame],
     runs: Mapping[str, object],
     config: Config,
+    ladder: pd.DataFrame | None = None,
     dpi: int = 150,
 ) -> dict[str, Path]:
     """The five paper figures as ``out_dir/figures/<name>.png`` (names ``FIGURES``); returns name → path.
@@ -444,10 +468,10 @@ def write_figures(
         raise ValueError("runs is empty; write_figures needs at least one RunResult for the heat-maps")
     folder = Path(out_dir) / "figures"
     theta = runs["pistam"].theta if "pistam" in runs else next(iter(runs.values())).theta
-    env = HandoverEnv(max_steps=config.max_steps)
+    env = config.make_env()
     try:
         figures = {
-            "rewards": figure_rewards(tables["trials"]),
+            "rewards": figure_rewards(tables["trials"], ladder),
             "expanded": figure_expanded(tables["searches"]),
             "time": figure_time(tables["iterations"]),
             "heatmaps": figure_heatmaps(theta, env=env),

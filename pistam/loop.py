@@ -28,11 +28,11 @@ from pistam import artifacts
 from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import evaluate, greedy
 from pistam.events import Observer
-from pistam.policy import GMMPolicy
+from pistam.policy import make_policy
 from pistam.sta import Theta, all_legal, fit_theta, legal_actions, log_affordances
 from pistam.uct import LegalFn, SearchResult, search, search_rng
 
@@ -44,7 +44,8 @@ class RunResult:
     """What one algorithm's run leaves behind (the tables are also written to disk when asked)."""
 
     algorithm: str
-    policy: GMMPolicy
+    policy: object
+    """π_N: a ``GMMPolicy`` or a scikit-learn pipeline (``pistam.policy.make_policy``)."""
     theta: Theta
     dataset: pd.DataFrame
     trials: pd.DataFrame
@@ -61,8 +62,8 @@ def _seed(*words: int) -> int:
     return int(np.random.SeedSequence(list(words)).generate_state(1)[0])
 
 
-def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[GMMPolicy, Theta]:
-    """π_i (GMM classifier) and θ_i (Eq. 3) on the aggregated dataset.
+def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[object, Theta]:
+    """π_i (the ``config.policy`` classifier) and θ_i (Eq. 3) on the aggregated dataset.
 
     θ always sees all of D. The policy sees all of D too (Algorithm 1), unless ``config.policy_data`` is
     "searched": then, once searches have labelled states, it is trained on those pairs alone, not on D0's.
@@ -72,8 +73,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[G
     rows = np.ones(len(dataset), dtype=bool)
     if config.policy_data == "searched" and "source" in dataset.columns and (dataset["source"] == "uct").any():
         rows = (dataset["source"] == "uct").to_numpy()
-    policy = GMMPolicy(
-        k_max=config.k_max, reg_covar=config.reg_covar, random_state=_seed(config.seed, iteration, 1)
+    policy = make_policy(
+        config.policy, k_max=config.k_max, reg_covar=config.reg_covar, random_state=_seed(config.seed, iteration, 1)
     ).fit(x[rows], y[rows])
     theta = fit_theta(
         x,
@@ -113,6 +114,16 @@ def legal_function(algorithm: str, theta: Theta | None, *, epsilon: float, rng: 
     return lambda features: legal_actions(log_affordances(theta, features), epsilon=epsilon, rng=rng)
 
 
+def rollout_function(config: Config, policy=None):
+    """UCT's rollout policy for ``config.rollout``: None (uniformly random legal, the paper), the null
+    action, or π_{i-1} greedily (falls back to the null action while there is no policy)."""
+    if config.rollout == "random":
+        return None
+    if config.rollout == "policy" and policy is not None:
+        return greedy(policy)
+    return lambda features: NULL_ACTION
+
+
 def search_state(
     sim: HandoverSimulator,
     config: Config,
@@ -121,12 +132,14 @@ def search_state(
     *,
     iteration: int,
     t: int,
+    policy=None,
     record_trace: bool = False,
 ) -> SearchResult:
     """UCT at the simulator's state with the config's settings; randomness from ``search_rng(seed, i, t)``.
 
     One Generator serves the search and the ε-legalisation of Eq. 2, so the result depends only on
     (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
+    ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``.
     """
     rng = search_rng(config.seed, iteration, t)
     return search(
@@ -139,6 +152,7 @@ def search_state(
         scale=FEATURE_SCALE,
         rho=config.rho,
         final_exploration=config.final_exploration,
+        rollout=rollout_function(config, policy),
         record_trace=record_trace,
     )
 
@@ -146,7 +160,7 @@ def search_state(
 def improve(
     env: HandoverEnv,
     dataset: pd.DataFrame,
-    policy: GMMPolicy,
+    policy,
     theta: Theta,
     config: Config,
     algorithm: str,
@@ -156,22 +170,27 @@ def improve(
 ) -> tuple[pd.DataFrame, list]:
     """Lines 1–3 of Algorithm 1 for one iteration: roll in π̃_{i-1}, search at every s_t, aggregate.
 
-    Returns the aggregated dataset and one statistics row per search.
+    ``config.rollins`` roll-ins of T steps each, from their own s_0 ~ Δ (the first from the seed Algorithm 1's
+    single roll-in has always used); t counts on across them, so every search keeps its own
+    ``search_rng(seed, i, t)``. Returns the aggregated dataset and one statistics row per search.
     """
     i, sim = iteration, HandoverSimulator(env)
     rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
-    obs, _ = env.reset(seed=_seed(config.seed, i, 0))
     rows = []
-    for t in tqdm(
-        range(1, config.rollin_steps + 1), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress
-    ):
+    total = config.rollin_steps * config.rollins
+    for t in tqdm(range(1, total + 1), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress):
+        if (t - 1) % config.rollin_steps == 0:
+            k = (t - 1) // config.rollin_steps
+            obs, _ = env.reset(seed=_seed(config.seed, i, 0) if k == 0 else _seed(config.seed, i, 0, k))
         proba = policy.predict_proba(obs[None, :])[0]
         action = int(policy.classes_[rollin_rng.choice(len(proba), p=proba)])
         obs, reward, terminated, truncated, _ = env.step(action)
         observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
             obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
-        result = search_state(sim, config, algorithm, theta, iteration=i, t=t, record_trace=observer.wants_trace)
+        result = search_state(
+            sim, config, algorithm, theta, iteration=i, t=t, policy=policy, record_trace=observer.wants_trace
+        )
         observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
         rows.append(_search_row(algorithm, i, t, result))
         new = pairs_to_frame(
@@ -204,7 +223,7 @@ def run(
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     observer = observer or Observer()
-    env = HandoverEnv(max_steps=config.max_steps)
+    env = config.make_env()
     if d0 is None:
         d0 = config_dataset(config, env)
     folder = None if out_dir is None else Path(out_dir) / algorithm

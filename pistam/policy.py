@@ -1,20 +1,31 @@
-"""The policy pi_i: a Bayes classifier with one Gaussian mixture per action (Sec. IV, V-A).
+"""The policy pi_i: a Bayes classifier with one Gaussian mixture per action (Sec. IV, V-A), or any classifier.
 
 "The policy is learned through GMM classification" (Sec. V-A): class-conditional
 mixtures ``p(x | y)`` fitted as in ``pistam.sta.fit_mixtures`` plus empirical log
 class priors; ``predict_proba = softmax(log prior + log p(x | y))``.
+
+With ``encoding="handover"`` the policy first maps the raw state to ``pistam.encoding``'s continuous
+features and bits, and models each bit with a Bernoulli factor per class (Laplace-smoothed) next to the
+mixture of the continuous part: ``p(x | y) = GMM_y(c) · Π_j Bern(b_j; p_yj)``. ``encoding=None`` is the
+paper-literal GMM over every raw feature.
+
+Sec. IV calls the policy "a (generic) classifier": ``make_policy`` also builds scikit-learn classifiers
+behind the same encoding, saved with ``skops.io`` (no pickle); ``load`` reads either kind back.
 """
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from pistam.artifacts import save_npz_atomic
+from pistam.artifacts import atomic_path, save_npz_atomic
+from pistam.encoding import BIT_COLUMNS, HandoverEncoding, encode
+from pistam.env.features import N_FEATURES
 from pistam.mixture import fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 
 _ARRAYS = (
@@ -27,8 +38,10 @@ _ARRAYS = (
     "n_samples_",
     "shift_",
     "scale_",
+    "bit_log_p_",
 )
-_PARAMS = ("k_max", "reg_covar", "min_samples_per_component")
+_PARAMS = ("k_max", "reg_covar", "min_samples_per_component", "encoding")
+ENCODINGS = (None, "handover")
 
 
 class GMMPolicy(ClassifierMixin, BaseEstimator):
@@ -43,6 +56,9 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         standardised with the training mean/std; constant features get scale 1).
     min_samples_per_component : int
         A class needs this many samples per component for ``k > 1``.
+    encoding : None or "handover"
+        None: a mixture over every input feature (the paper's GMM classification). "handover": inputs are
+        raw handover states (n, 36), encoded by ``pistam.encoding.encode``; the bits get Bernoulli factors.
     random_state : int, numpy.random.Generator or None
         Seeds the ``Generator`` from which sklearn's integer seeds are drawn.
         ``None`` uses fresh OS entropy (not reproducible).
@@ -55,29 +71,55 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
     weights_, means_, precisions_cholesky_ : (C, K), (C, K, D), (C, K, D, D) padded
         mixtures in standardised units, ``K = k_max``.
     n_components_, n_samples_ : (C,) ints.
-    shift_, scale_ : (D,) standardisation.
+    shift_, scale_ : (D,) standardisation of the continuous part.
+    bit_log_p_ : (C, B, 2) log Bernoulli probabilities of each bit being 0 / 1 per class (B = 0 without
+        an encoding).
     n_features_in_ : int.
     """
 
-    def __init__(self, k_max=3, reg_covar=1e-2, min_samples_per_component=8, random_state=None):
+    def __init__(self, k_max=3, reg_covar=1e-2, min_samples_per_component=8, encoding=None, random_state=None):
         self.k_max = k_max
         self.reg_covar = reg_covar
         self.min_samples_per_component = min_samples_per_component
+        self.encoding = encoding
         self.random_state = random_state
+
+    def _split(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """(continuous (n, D'), bits (n, B) as 0/1 ints) of raw inputs."""
+        if self.encoding is None:
+            return X, np.zeros((len(X), 0), dtype=np.int64)
+        z = encode(X)
+        bits = np.asarray(BIT_COLUMNS)
+        return np.delete(z, bits, axis=1), (z[:, bits] > 0.5).astype(np.int64)
 
     def fit(self, X, y):
         """Fit the class-conditional mixtures by maximum likelihood on ``X (n, D)``, ``y (n,)``."""
         X, y = validate_data(self, X, y, dtype=np.float64)
         check_classification_targets(y)
-        if int(self.k_max) < 1 or int(self.min_samples_per_component) < 1 or not self.reg_covar > 0:
+        if (
+            isinstance(self.k_max, bool)
+            or int(self.k_max) != self.k_max
+            or not 1 <= int(self.k_max) <= 50
+            or int(self.min_samples_per_component) < 1
+            or not 0 < self.reg_covar < 1e6
+        ):
             raise ValueError(
-                "k_max and min_samples_per_component must be >= 1 and reg_covar > 0, got "
-                f"{self.k_max}, {self.min_samples_per_component}, {self.reg_covar}"
+                "k_max must be an int in [1, 50], min_samples_per_component >= 1 and reg_covar > 0 (and < 1e6), "
+                f"got {self.k_max}, {self.min_samples_per_component}, {self.reg_covar}"
             )
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
         self.classes_, labels = np.unique(y, return_inverse=True)
-        self.shift_, self.scale_ = standardisation(X)
+        cont, bits = self._split(X)
+        ones = np.stack([bits[labels == j].sum(axis=0) for j in range(len(self.classes_))]).reshape(
+            len(self.classes_), bits.shape[1]
+        )
+        counts = np.bincount(labels, minlength=len(self.classes_))[:, None]
+        p_one = (ones + 1.0) / (counts + 2.0)  # Laplace smoothing
+        self.bit_log_p_ = np.log(np.stack([1.0 - p_one, p_one], axis=-1))
+        self.shift_, self.scale_ = standardisation(cont)
         mix = fit_mixtures(
-            (X - self.shift_) / self.scale_,
+            (cont - self.shift_) / self.scale_,
             labels,
             len(self.classes_),
             k_max=int(self.k_max),
@@ -95,8 +137,12 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         """``log prior + log p(x | y)``, ``(n, C)``."""
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False)
+        cont, bits = self._split(X)
         prepared = prepare_mixtures(self.weights_, self.means_, self.precisions_cholesky_)
-        return self.class_log_prior_ + mixture_log_density((X - self.shift_) / self.scale_, prepared)
+        jll = self.class_log_prior_ + mixture_log_density((cont - self.shift_) / self.scale_, prepared)
+        for j in range(bits.shape[1]):
+            jll = jll + self.bit_log_p_[:, j, :].T[bits[:, j]]
+        return jll
 
     def predict_log_proba(self, X) -> np.ndarray:
         """Log posterior class probabilities, ``(n, C)`` in the order of ``classes_``."""
@@ -123,7 +169,8 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
             classes = classes.astype(str)
         arrays = {key: getattr(self, key) for key in _ARRAYS}
         arrays["classes_"] = classes
-        arrays.update({key: np.asarray(getattr(self, key)) for key in _PARAMS})
+        arrays.update({key: np.asarray(getattr(self, key)) for key in _PARAMS if key != "encoding"})
+        arrays["encoding"] = np.asarray("" if self.encoding is None else self.encoding)
         if hasattr(self, "feature_names_in_"):
             arrays["feature_names_in_"] = self.feature_names_in_.astype(str)
         save_npz_atomic(path, arrays)
@@ -139,12 +186,14 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
             missing = [key for key in _ARRAYS + _PARAMS if key not in data.files]
             if missing:
                 raise ValueError(f"{path} is not a saved GMMPolicy: missing {missing}; use GMMPolicy.save")
-            policy = cls(**{key: data[key].item() for key in _PARAMS})
+            params = {key: data[key].item() for key in _PARAMS}
+            params["encoding"] = str(params["encoding"]) or None
+            policy = cls(**params)
             for key in _ARRAYS:
                 setattr(policy, key, data[key])
             if "feature_names_in_" in data.files:
                 policy.feature_names_in_ = data["feature_names_in_"].astype(object)
-        policy.n_features_in_ = policy.shift_.shape[0]
+        policy.n_features_in_ = N_FEATURES if policy.encoding else policy.shift_.shape[0]
         return policy
 
 
@@ -153,3 +202,92 @@ def _generator(random_state) -> np.random.Generator:
     if isinstance(random_state, np.random.RandomState):
         return np.random.default_rng(random_state.randint(2**31 - 1))
     return np.random.default_rng(random_state)
+
+
+CLASSIFIERS = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
+"""The classifiers ``make_policy`` builds: the GMM on the encoded state, the GMM on the raw state, and two
+scikit-learn ensembles behind the same encoding."""
+
+
+def make_policy(name: str, *, k_max: int = 3, reg_covar: float = 1e-2, random_state: int = 0):
+    """An unfitted classifier π whose ``fit``/``predict`` take raw states ``(n, 36)``."""
+    if name == "gmm":
+        return GMMPolicy(k_max=k_max, reg_covar=reg_covar, encoding="handover", random_state=random_state)
+    if name == "gmm-raw":
+        return GMMPolicy(k_max=k_max, reg_covar=reg_covar, random_state=random_state)
+    if name == "random_forest":
+        from sklearn.ensemble import RandomForestClassifier
+
+        classifier = RandomForestClassifier(n_estimators=100, min_samples_leaf=2, random_state=random_state)
+    elif name == "hist_gradient_boosting":
+        from sklearn.ensemble import HistGradientBoostingClassifier
+
+        classifier = HistGradientBoostingClassifier(max_iter=100, learning_rate=0.1, random_state=random_state)
+    else:
+        raise ValueError(f"policy must be one of {CLASSIFIERS}, got {name!r}")
+    from sklearn.pipeline import Pipeline
+
+    return Pipeline([("encode", HandoverEncoding()), ("classify", classifier)])
+
+
+_SKLEARN_CLASSIFIERS = ("RandomForestClassifier", "HistGradientBoostingClassifier")
+TRUSTED_TYPES = (
+    "pistam.encoding.HandoverEncoding",
+    "sklearn.ensemble._forest.RandomForestClassifier",
+    "sklearn.tree._classes.DecisionTreeClassifier",
+    "sklearn.tree._tree.Tree",
+    "sklearn.ensemble._hist_gradient_boosting.gradient_boosting.HistGradientBoostingClassifier",
+    "sklearn.ensemble._hist_gradient_boosting.binning._BinMapper",
+    "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
+    "sklearn._loss.loss.HalfMultinomialLoss",
+    "sklearn._loss.loss.HalfBinomialLoss",
+    "sklearn._loss.link.MultinomialLogit",
+    "sklearn._loss.link.LogitLink",
+    "sklearn._loss.link.Interval",
+    "sklearn._loss._loss.CyHalfMultinomialLoss",
+    "sklearn._loss._loss.CyHalfBinomialLoss",
+    "sklearn.pipeline.Pipeline",
+    "numpy.dtype",
+    "builtins.slice",
+    "collections.OrderedDict",
+)
+"""The only types ``load`` accepts in a ``.skops`` file; anything else is refused before it is built."""
+
+
+def save(policy, path: str | os.PathLike) -> None:
+    """Write a fitted π: a ``GMMPolicy`` as plain-array ``.npz``, any other classifier with ``skops.io``."""
+    path = Path(path)
+    if isinstance(policy, GMMPolicy):
+        policy.save(path)
+        return
+    import skops.io as sio
+
+    with atomic_path(path) as tmp:
+        sio.dump(policy, tmp)
+
+
+def policy_file(policy) -> str:
+    """The file name ``save`` should get for ``policy``."""
+    return "policy.npz" if isinstance(policy, GMMPolicy) else "policy.skops"
+
+
+def load(path: str | os.PathLike):
+    """A saved π (``.npz``: ``GMMPolicy``; ``.skops``: a pipeline of ``TRUSTED_TYPES`` only), never unpickled.
+
+    The estimator's ``predict`` takes raw states ``(n, 36)`` as ``env.step`` returns them.
+    """
+    path = Path(path)
+    if path.suffix == ".npz":
+        return GMMPolicy.load(path)
+    if path.suffix != ".skops":
+        raise ValueError(f"{path}: a saved policy is a .npz (GMMPolicy) or a .skops file (other classifiers)")
+    import skops.io as sio
+
+    untrusted = [t for t in sio.get_untrusted_types(file=path) if t not in TRUSTED_TYPES]
+    if untrusted:
+        raise ValueError(f"{path} holds types pistam does not trust: {untrusted}; refusing to load it")
+    policy = sio.load(path, trusted=list(sio.get_untrusted_types(file=path)))
+    steps = getattr(policy, "named_steps", {})
+    if list(steps) != ["encode", "classify"] or type(steps["classify"]).__name__ not in _SKLEARN_CLASSIFIERS:
+        raise ValueError(f"{path} is not a pistam policy (a make_policy pipeline); refusing to use it")
+    return policy

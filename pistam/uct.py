@@ -185,6 +185,7 @@ class _Level:
     depth_limit: int
     counters: _Counters
     record: bool
+    rollout_fn: Callable[[np.ndarray], int] | None = None
     nodes: list[_Node] = field(default_factory=list)
     index: list[_DepthIndex] = field(default_factory=list)
     rec_nodes: list[NodeRecord] = field(default_factory=list)
@@ -244,11 +245,15 @@ class _Level:
         return child, x, rew, dn, transposed
 
     def rollout(self, node_id, x, rew, dn, transposed):
-        """Uniformly random legal actions from the simulator's state to the depth limit.
+        """Actions from the simulator's state to the depth limit; returns the final reward.
 
-        Returns the final reward. The first step uses the node's own legal set when the
-        simulator is exactly at that node (a new node); otherwise ``legal_fn`` is asked.
+        Uniformly random legal actions (the paper's rollout), or ``rollout_fn(x)`` at each state when
+        given (e.g. the null action, or the previous policy). For random rollouts the first step uses the
+        node's own legal set when the simulator is exactly at that node (a new node); otherwise
+        ``legal_fn`` is asked.
         """
+        if self.rollout_fn is not None:
+            return self._guided_rollout(node_id, x, rew, dn)
         record = self.record
         path_x, path_a, path_m = ([x.copy()] if record else None), [], []
         depth = self.nodes[node_id].depth
@@ -273,6 +278,25 @@ class _Level:
             masks = np.asarray(path_m, dtype=bool).reshape(len(path_a), self.n_actions)
             actions = np.asarray(path_a, dtype=np.int64)
             self.rec_roll.append(Rollout(node_id, np.stack(path_x), actions, masks, rew))
+        return rew
+
+    def _guided_rollout(self, node_id, x, rew, dn):
+        """A rollout that follows ``rollout_fn`` (no legal sets are asked for)."""
+        record = self.record
+        path_x, path_a = ([x.copy()] if record else None), []
+        depth = self.nodes[node_id].depth
+        while not dn and depth < self.depth_limit:
+            a = int(self.rollout_fn(x))
+            x, rew, dn = self.sim.step(a)
+            rew, dn = float(rew), bool(dn)
+            self.counters.rollout_steps += 1
+            depth += 1
+            if record:
+                path_x.append(np.array(x, dtype=np.float64))
+                path_a.append(a)
+        if record:
+            masks = np.ones((len(path_a), self.n_actions), dtype=bool)
+            self.rec_roll.append(Rollout(node_id, np.stack(path_x), np.asarray(path_a, dtype=np.int64), masks, rew))
         return rew
 
     def backup(self, path, reward):
@@ -338,6 +362,7 @@ def search(
     scale: np.ndarray,
     rho: float,
     final_exploration: float | None = None,
+    rollout: Callable[[np.ndarray], int] | None = None,
     record_trace: bool = False,
 ) -> SearchResult:
     """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1).
@@ -357,6 +382,8 @@ def search(
         rho: ρ of the node comparison (Sec. IV).
         final_exploration: C used for the choice of a*_h; None → ``exploration``,
             i.e. Eq. 1 as the paper writes it. 0 → the best mean value.
+        rollout: the rollout policy, features (D,) → action; None → uniformly random
+            legal actions (the paper's UCT).
         record_trace: keep a LevelTrace per level (features, legal sets, rollouts).
 
     Returns:
@@ -382,7 +409,7 @@ def search(
     states, actions, values, traces = [], [], [], []
     root_snap, root_reward, done = origin, 0.0, False
     for level in range(1, int(horizon) + 1):
-        tree = _Level(sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace)
+        tree = _Level(sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout)
         root_legal = tree.legal_at(root_x)
         root_idx = np.flatnonzero(root_legal.mask)
         if root_idx.size == 0:

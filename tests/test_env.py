@@ -6,9 +6,19 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import pistam  # noqa: F401
-from pistam.env import ACTION_NAMES, FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, HandoverEnv, action_index
+from pistam.env import (
+    ACTION_NAMES,
+    FEATURE_INDEX,
+    FEATURE_NAMES,
+    N_ACTIONS,
+    AttentionProcess,
+    HandoverEnv,
+    Presentation,
+    RewardWeights,
+    action_index,
+)
 from pistam.env.handover import GRASP_RADIUS
-from pistam.env.scripted import scripted_action
+from pistam.env.scripted import reach_action, scripted_action
 
 F = FEATURE_INDEX
 
@@ -91,6 +101,8 @@ def test_restore_then_step_is_bit_identical(action):
     assert after_first.rng_state == after_second.rng_state
     assert after_first.steps == after_second.steps and after_first.attention == after_second.attention
     assert np.array_equal(after_first.drift, after_second.drift)
+    assert after_first.presented == after_second.presented
+    assert after_first.present_side == after_second.present_side
 
 
 def _effect(env, name, **options):
@@ -212,3 +224,109 @@ def test_features_with_base_at_match_a_robot_standing_there(env):
     assert moved[1][F["base_x"]] == pytest.approx(-0.3) and moved[1][F["ball_dist"]] < now[F["ball_dist"]]
     robot_frame = [F[n] for n in ("head_x", "head_z", "lhand_x", "rhand_z")]
     assert np.allclose(moved[1][robot_frame], now[robot_frame])
+
+
+def _looking(presentation=None):
+    return HandoverEnv(attention=AttentionProcess(p_look_away=0.0, p_look_back=1.0), presentation=presentation)
+
+
+def _ball(env):
+    return env.data.xpos[env.model.body("ball").id].copy()
+
+
+def test_the_human_presents_the_ball_to_a_near_robot_and_keeps_it_above_the_cameras():
+    env = _looking()
+    env.reset(seed=0, options={"distance": 0.25, "lateral": 0.0, "heading": 0.0, "attention": True})
+    start = _ball(env)
+    for _ in range(8):
+        obs, _, _, _, info = env.step(action_index("B-N"))
+    moved = start - _ball(env)
+    assert info["presented"] == 1.0
+    assert moved[0] > 0.07, moved  # towards the robot (−x), most of the 10 cm reach (drift is ±3 cm)
+    assert abs(moved[2]) < 0.035  # at its height
+    assert obs[F["ball_z"]] > obs[F["head_z"]] + 0.01  # still above the top camera
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("options", "look_away"), [({"distance": 0.5, "attention": True}, 0.0), ({"distance": 0.25, "attention": False}, 1.0)]
+)
+def test_no_presentation_from_afar_or_without_eye_contact(options, look_away):
+    env = HandoverEnv(attention=AttentionProcess(p_look_away=look_away, p_look_back=1.0 - look_away))
+    env.reset(seed=0, options={"lateral": 0.0, "heading": 0.0, **options})
+    start = _ball(env)
+    for _ in range(8):
+        *_, info = env.step(action_index("B-N"))
+    assert info["presented"] == 0.0
+    assert np.abs(_ball(env) - start).max() < 0.035  # only the drift
+    env.close()
+
+
+@pytest.mark.parametrize("distance", [0.20, 0.25])
+@pytest.mark.parametrize("lateral", [-0.06, 0.0, 0.06])
+def test_ball_reachable_from_20_to_25_cm_without_lining_up_the_shoulder(distance, lateral):
+    """Paper Sec. V-B: the target is reachable with an arm from 20–25 cm; here without any body move."""
+    env = _looking()
+    obs, _ = env.reset(seed=0, options={"distance": distance, "lateral": lateral, "heading": 0.0, "attention": True})
+    for _ in range(40):
+        obs, _, terminated, *_ = env.step(reach_action(obs))
+        if terminated:
+            break
+    assert env.success
+    env.close()
+
+
+def test_a_still_partner_is_out_of_reach_from_20_cm():
+    env = _looking(Presentation(reach=0.0))
+    obs, _ = env.reset(seed=0, options={"distance": 0.20, "lateral": 0.0, "heading": 0.0, "attention": True})
+    for _ in range(40):
+        obs, *_ = env.step(reach_action(obs))
+    assert not env.success
+    env.close()
+
+
+def _terms_by_hand(obs, w):
+    d = min(obs[F["lhand_ball_dist"]], obs[F["rhand_ball_dist"]])
+    centring = max(
+        obs[F[f"{c}_visible"]] * (1 - np.hypot(obs[F[f"{c}_u"]], obs[F[f"{c}_v"]]) / np.sqrt(2))
+        for c in ("top", "bottom")
+    )
+    early = any(obs[F[f"{s}hand_closed"]] > 0.5 and obs[F[f"{s}hand_ball_dist"]] >= GRASP_RADIUS for s in "lr")
+    return (w[0] * np.exp(-d / w[2]) + w[1] * max(centring, 0.0)) * (w[3] if early else 1.0)
+
+
+@pytest.mark.parametrize("weights", [None, RewardWeights(distance=0.5, centring=0.5, distance_scale=0.1)])
+def test_reward_is_the_documented_formula_and_its_terms_are_reported(weights):
+    env = HandoverEnv(reward_weights=weights)
+    w = weights or RewardWeights()
+    expected_weights = (0.7, 0.3, 0.25, 0.5) if weights is None else (0.5, 0.5, 0.1, 0.5)
+    assert (w.distance, w.centring, w.distance_scale, w.early_factor) == expected_weights
+    obs, _ = env.reset(seed=2, options={"distance": 0.3, "heading": 0.2})
+    rng = np.random.default_rng(2)
+    for a in [*rng.integers(N_ACTIONS, size=20), action_index("LH-C")]:
+        obs, reward, terminated, _, info = env.step(int(a))
+        if terminated:
+            break
+        assert reward == pytest.approx(_terms_by_hand(obs, expected_weights), abs=1e-12)
+        assert info["reward"] == reward
+        assert info["early_close"] == float(obs[F["lhand_closed"]] > 0.5 or obs[F["rhand_closed"]] > 0.5)
+        d = min(obs[F["lhand_ball_dist"]], obs[F["rhand_ball_dist"]])
+        assert info["reward_distance"] == pytest.approx(np.exp(-d / expected_weights[2]))
+    assert info["early_close"] == 1.0
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        lambda: RewardWeights(distance=0.9, centring=0.3),
+        lambda: RewardWeights(early_factor=1.5),
+        lambda: RewardWeights(distance_scale=float("nan")),
+        lambda: Presentation(reach=-0.1),
+        lambda: Presentation(rate=2.0),
+        lambda: HandoverEnv(presentation=0.1),
+    ],
+)
+def test_bad_world_settings_are_refused(bad):
+    with pytest.raises(ValueError, match="RewardWeights|Presentation|presentation"):
+        bad()

@@ -2,7 +2,7 @@
 
 from pistam.env.actions import ACTION_LABELS, ACTION_NAMES, ACTIONS, N_ACTIONS, NULL_ACTION, action_index
 from pistam.env.features import FEATURE_INDEX, FEATURE_NAMES, FEATURE_SCALE, N_FEATURES
-from pistam.env.handover import AttentionProcess, HandoverEnv, HandoverSnapshot
+from pistam.env.handover import AttentionProcess, HandoverEnv, HandoverSnapshot, Presentation, RewardWeights
 
 __all__ = [
     "ACTIONS",
@@ -17,5 +17,7 @@ __all__ = [
     "AttentionProcess",
     "HandoverEnv",
     "HandoverSnapshot",
+    "Presentation",
+    "RewardWeights",
     "action_index",
 ]

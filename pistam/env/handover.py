@@ -43,6 +43,8 @@ ARM_HOME = {
 """Initial (shoulder pitch, shoulder roll, elbow yaw, elbow roll) of each arm, rad."""
 ATTENTION_TURN = 1.2
 """Human head yaw (rad) while looking away."""
+DRIFT_LIMIT = 0.03
+"""The hand's drift stays within ±DRIFT_LIMIT (m) per axis."""
 OBS_BOUND = 4.0
 """Every feature lies in ±OBS_BOUND: positions within the 1.5 m workspace, angles within ±π, image
 coordinates within ±2, bits in {0, 1}."""
@@ -64,6 +66,58 @@ class AttentionProcess:
 
 
 @dataclass(frozen=True)
+class Presentation:
+    """The human presents the ball: approach, present, wait (the phases of handover studies).
+
+    While the human looks at the robot and the robot's base is within ``distance`` (m, horizontal) of the
+    ball's home, the presentation level p rises by ``rate`` per step towards 1; otherwise it falls by
+    ``rate`` towards 0. The hand holding the ball moves ``p · reach`` (m) from its home horizontally towards
+    the robot's nearer hand — the point ``side`` (m) to that side of the base centre, the side the ball is
+    on as the presentation starts (kept until it ends) — but never closer than ``gap`` (m) to that point. The ball stays at its height, above both cameras.
+    ``reach = 0`` is a partner who holds the ball still (apart from the drift).
+    """
+
+    distance: float = 0.35
+    reach: float = 0.10
+    gap: float = 0.12
+    side: float = 0.06
+    rate: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("distance", "reach", "gap", "side", "rate"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+                raise ValueError(f"Presentation.{name} must be a finite number >= 0, got {value!r}")
+        if self.rate > 1:
+            raise ValueError(f"Presentation.rate must be in [0, 1], got {self.rate!r}")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """The terms of R(s) (paper Sec. V-A); see ``HandoverEnv``'s docstring for the formula."""
+
+    distance: float = 0.7
+    """Weight of the distance term exp(−d / distance_scale)."""
+    centring: float = 0.3
+    """Weight of the ball's centring in the better camera."""
+    distance_scale: float = 0.25
+    """Length scale (m) of the distance term."""
+    early_factor: float = 0.5
+    """R is multiplied by this while a hand is closed away from the ball."""
+
+    def __post_init__(self) -> None:
+        for name in ("distance", "centring", "distance_scale", "early_factor"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+                raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
+        if self.distance + self.centring > 1 + 1e-12 or self.early_factor > 1 or self.distance_scale == 0:
+            raise ValueError(
+                "RewardWeights need distance + centring <= 1, early_factor <= 1 and distance_scale > 0 "
+                f"so that R stays in [0, 1]; got {self}"
+            )
+
+
+@dataclass(frozen=True)
 class HandoverSnapshot:
     """Everything needed to continue a simulation exactly: see ``HandoverEnv.get_state``."""
 
@@ -73,6 +127,8 @@ class HandoverSnapshot:
     drift: np.ndarray
     steps: int
     success: bool
+    presented: float = 0.0
+    present_side: float = 1.0
 
 
 class HandoverEnv(gym.Env):
@@ -80,14 +136,18 @@ class HandoverEnv(gym.Env):
 
     Reward (paper Sec. V-A), with d the smaller distance of a grasp point to the ball, c_k the centring of
     the ball in camera k (c_k = visible_k · (1 − ‖(u_k, v_k)‖/√2)), and *early* = a hand is closed without
-    the ball within ``GRASP_RADIUS`` of its grasp point:
+    the ball within ``GRASP_RADIUS`` of its grasp point; w = ``RewardWeights`` (defaults 0.7, 0.3, 0.25, 0.5):
 
-        R(s) = 1                                                         if the handover is complete,
-        R(s) = (0.7 · exp(−d / 0.25) + 0.3 · max_k c_k) · (1 − 0.5 · early)   otherwise,
+        R(s) = 1                                                                     if the handover is complete,
+        R(s) = (w.distance · exp(−d / w.distance_scale) + w.centring · max_k c_k) · (w.early_factor if early else 1)
 
     so R ∈ [0, 1]: it penalises the robot–target distance, head orientations where the ball is not centred
-    in either camera, and closing a hand before the object is reached. An episode terminates on a completed
+    in either camera, and closing a hand before the object is reached. Each term is in ``info`` after every
+    step (``reward_distance``, ``reward_centring``, ``early_close``). An episode terminates on a completed
     handover and is truncated after ``max_steps`` steps.
+
+    The human partner (``Presentation``) brings the ball towards the robot once it is near and looked at,
+    as partners do in handover studies; ``Presentation(reach=0)`` holds it still.
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -100,12 +160,20 @@ class HandoverEnv(gym.Env):
         n_substeps: int = 50,
         attention: AttentionProcess | None = None,
         drift_scale: float = 0.003,
+        presentation: Presentation | None = None,
+        reward_weights: RewardWeights | None = None,
         render_size: tuple[int, int] = (240, 320),
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if max_steps < 1 or n_substeps < 1:
             raise ValueError(f"max_steps and n_substeps must be >= 1, got {max_steps}, {n_substeps}")
+        if presentation is not None and not isinstance(presentation, Presentation):
+            raise ValueError(f"presentation must be a Presentation, got {presentation!r}")
+        if reward_weights is not None and not isinstance(reward_weights, RewardWeights):
+            raise ValueError(f"reward_weights must be a RewardWeights, got {reward_weights!r}")
+        self.presentation = presentation or Presentation()
+        self.reward_weights = reward_weights or RewardWeights()
         self.render_mode = render_mode
         self.max_steps = max_steps
         self.n_substeps = n_substeps
@@ -129,6 +197,7 @@ class HandoverEnv(gym.Env):
         }
         self._eq = {m.eq(i).name: i for i in range(m.neq)}
         self._human_hand_mocap = m.body("human_hand").mocapid[0]
+        self._base_body = m.body("base").id
 
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(N_FEATURES,), dtype=np.float64)
@@ -139,6 +208,8 @@ class HandoverEnv(gym.Env):
 
         self._attention = True
         self._drift = np.zeros(3)
+        self._presented = 0.0
+        self._present_side = 1.0
         self._steps = 0
         self._success = False
 
@@ -177,6 +248,8 @@ class HandoverEnv(gym.Env):
                 d.qpos[m.jnt_qposadr[jid]] = q
         self._attention = attention
         self._drift = np.zeros(3)
+        self._presented = 0.0
+        self._present_side = 1.0
         self._steps = 0
         self._success = False
         self._set_joint(d, "human_head_yaw", 0.0 if attention else ATTENTION_TURN)
@@ -211,9 +284,10 @@ class HandoverEnv(gym.Env):
             self.data.eq_active[self._eq[side]] = 1
             self.data.eq_active[self._eq["human_grip"]] = 0
         obs = self.features()
-        reward = self.reward(obs)
+        terms = self.reward_terms(obs)
         truncated = not self._success and self._steps >= self.max_steps
-        return obs, reward, self._success, truncated, {"success": self._success, "attention": self._attention}
+        info = {"success": self._success, "attention": self._attention, "presented": self._presented, **terms}
+        return obs, terms["reward"], self._success, truncated, info
 
     def render(self):
         """The top camera's RGB image, (H, W, 3) uint8 (``render_mode="rgb_array"``)."""
@@ -241,9 +315,12 @@ class HandoverEnv(gym.Env):
 
     def reward(self, features: np.ndarray) -> float:
         """R(s) in [0, 1] (paper Sec. V-A); the formula is in the class docstring."""
-        if self._success:
-            return 1.0
-        f = features
+        return self.reward_terms(features)["reward"]
+
+    def reward_terms(self, features: np.ndarray) -> dict[str, float]:
+        """R(s) and its terms: ``reward``, ``reward_distance`` (exp(−d/scale)), ``reward_centring`` (max_k c_k),
+        ``early_close`` (1.0 while a hand is closed away from the ball)."""
+        f, w = features, self.reward_weights
         dist = min(f[FEATURE_INDEX["lhand_ball_dist"]], f[FEATURE_INDEX["rhand_ball_dist"]])
         centring = max(
             f[FEATURE_INDEX[f"{c}_visible"]]
@@ -254,8 +331,11 @@ class HandoverEnv(gym.Env):
             f[FEATURE_INDEX[f"{s}hand_closed"]] > 0.5 and f[FEATURE_INDEX[f"{s}hand_ball_dist"]] >= GRASP_RADIUS
             for s in ("l", "r")
         )
-        value = (0.7 * np.exp(-dist / 0.25) + 0.3 * max(centring, 0.0)) * (0.5 if early else 1.0)
-        return float(np.clip(value, 0.0, 1.0))
+        near = float(np.exp(-dist / w.distance_scale))
+        centring = max(float(centring), 0.0)
+        value = (w.distance * near + w.centring * centring) * (w.early_factor if early else 1.0)
+        value = 1.0 if self._success else float(np.clip(value, 0.0, 1.0))
+        return {"reward": value, "reward_distance": near, "reward_centring": centring, "early_close": float(early)}
 
     def hands_closed(self) -> tuple[bool, bool]:
         """Commanded hand states (left, right): True when closed."""
@@ -287,6 +367,8 @@ class HandoverEnv(gym.Env):
             drift=self._drift.copy(),
             steps=self._steps,
             success=self._success,
+            presented=self._presented,
+            present_side=self._present_side,
         )
 
     def set_state(self, snapshot: HandoverSnapshot) -> None:
@@ -297,6 +379,8 @@ class HandoverEnv(gym.Env):
         self.np_random.bit_generator.state = snapshot.rng_state
         self._attention = snapshot.attention
         self._drift = snapshot.drift.copy()
+        self._presented = float(snapshot.presented)
+        self._present_side = float(snapshot.present_side)
         self._steps = snapshot.steps
         self._success = snapshot.success
         mujoco.mj_forward(self.model, self.data)
@@ -393,12 +477,26 @@ class HandoverEnv(gym.Env):
             self._set_ctrl(n, value)
 
     def _advance_human(self) -> None:
-        """One step of the attention process and of the hand's drift (fixed number of draws per step)."""
+        """One step of the attention process, the presentation and the hand's drift (fixed draws per step)."""
         rng = self.np_random
         flip, noise = rng.random(), rng.standard_normal(3)
         p = self.attention_process.p_look_away if self._attention else self.attention_process.p_look_back
         if flip < p:
             self._attention = not self._attention
-        self._drift = np.clip(0.9 * self._drift + self.drift_scale * noise, -0.03, 0.03)
-        self.data.mocap_pos[self._human_hand_mocap] = HUMAN_HAND_HOME + self._drift
+        self._drift = np.clip(0.9 * self._drift + self.drift_scale * noise, -DRIFT_LIMIT, DRIFT_LIMIT)
+        pres = self.presentation
+        base = self.data.xpos[self._base_body, :2]
+        rot = self.data.xmat[self._base_body].reshape(3, 3)[:2, :2]
+        if self._presented == 0.0:  # the side is chosen as a presentation starts and kept while it lasts
+            self._present_side = 1.0 if (rot.T @ (BALL_HOME[:2] - base))[1] >= 0 else -1.0
+        aim = base + rot @ np.array([0.0, self._present_side * pres.side])
+        towards = aim - BALL_HOME[:2]
+        distance = float(np.hypot(*(base - BALL_HOME[:2])))
+        wanted = self._attention and distance < pres.distance
+        self._presented = float(np.clip(self._presented + (pres.rate if wanted else -pres.rate), 0.0, 1.0))
+        offset = np.zeros(3)
+        gap = float(np.hypot(*towards))
+        if gap > 1e-9:
+            offset[:2] = towards / gap * min(self._presented * pres.reach, max(gap - pres.gap, 0.0))
+        self.data.mocap_pos[self._human_hand_mocap] = HUMAN_HAND_HOME + offset + self._drift
         self.data.ctrl[self._act["human_head_yaw"]] = 0.0 if self._attention else ATTENTION_TURN

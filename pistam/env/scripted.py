@@ -29,6 +29,15 @@ def scripted_action(features: np.ndarray, *, wait_for_eye_contact: bool = True) 
     lateral = f["ball_y"] - (SHOULDER_OFFSET if side == "l" else -SHOULDER_OFFSET)
     if abs(lateral) > 0.035:
         return action_index("B-L" if lateral > 0 else "B-R")
+    return reach_action(features, wait_for_eye_contact=wait_for_eye_contact)
+
+
+def reach_action(features: np.ndarray, *, wait_for_eye_contact: bool = True) -> int:
+    """The controller's second half, from where the robot stands: centre the head, move the nearer hand to
+    the ball one axis at a time, close it while looked at."""
+    f = {name: features[i] for name, i in FEATURE_INDEX.items()}
+    side = "l" if f["ball_y"] >= 0 else "r"
+    arm = "LA" if side == "l" else "RA"
     if f["top_visible"] < 0.5 or abs(f["top_v"]) > 0.35 or abs(f["top_u"]) > 0.35:
         if f["top_v"] > 0.35:
             return action_index("H-U")
