@@ -55,6 +55,11 @@ class Config:
     """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself."""
     prior: str = "random"
     """D0: "random" (labels uniform) or "eye_contact" (only head rotations and null without eye contact)."""
+    backup: str = "mean"
+    """What UCT backs up (the V of Eq. 1): "final" — the final reward of each simulation (the paper's words),
+    or "mean" — the mean reward along the simulation after the edge. With "final" every order of the best
+    window's actions has the same value, so a*_1 is any member of it (the labels scatter over B-F, LA-U,
+    H-L, … at the same state); "mean" puts the action that gains first first. Measured in the README."""
     policy: str = "gmm"
     """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification, Sec. V-A, on the
     policy's state encoding, ``pistam.policy``), "gmm-raw" (the GMM on the 36 raw features), or a
@@ -113,6 +118,7 @@ class Config:
         need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
         need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
         need(self.rollout in ROLLOUTS, "rollout", f"one of {ROLLOUTS}")
+        need(self.backup in ("final", "mean"), "backup", 'one of ("final", "mean")')
         need(self.policy in POLICIES, "policy", f"one of {POLICIES}")
         need(
             isinstance(self.rollins, int) and not isinstance(self.rollins, bool) and self.rollins >= 1,

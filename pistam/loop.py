@@ -153,6 +153,7 @@ def search_state(
         rho=config.rho,
         final_exploration=config.final_exploration,
         rollout=rollout_function(config, policy),
+        backup=config.backup,
         record_trace=record_trace,
     )
 

@@ -44,6 +44,7 @@ from pistam.trace import Expansion, LevelTrace, NodeRecord, Rollout, SearchResul
 
 #: Why an action is legal: index = ``LegalSetLike.reason`` code.
 REASON_NAMES = ("none", "affordance", "random", "all")
+BACKUPS = ("final", "mean")
 _REASON_AFFORDANCE, _REASON_RANDOM, _REASON_ALL = 1, 2, 3
 
 
@@ -186,6 +187,7 @@ class _Level:
     counters: _Counters
     record: bool
     rollout_fn: Callable[[np.ndarray], int] | None = None
+    backup_rule: str = "final"
     nodes: list[_Node] = field(default_factory=list)
     index: list[_DepthIndex] = field(default_factory=list)
     rec_nodes: list[NodeRecord] = field(default_factory=list)
@@ -250,11 +252,12 @@ class _Level:
         Uniformly random legal actions (the paper's rollout), or ``rollout_fn(x)`` at each state when
         given (e.g. the null action, or the previous policy). For random rollouts the first step uses the
         node's own legal set when the simulator is exactly at that node (a new node); otherwise
-        ``legal_fn`` is asked.
+        ``legal_fn`` is asked. Returns the reward of every rollout step.
         """
         if self.rollout_fn is not None:
             return self._guided_rollout(node_id, x, rew, dn)
         record = self.record
+        rewards: list[float] = []
         path_x, path_a, path_m = ([x.copy()] if record else None), [], []
         depth = self.nodes[node_id].depth
         legal = None if transposed else self.nodes[node_id].legal
@@ -267,6 +270,7 @@ class _Level:
             a = _pick(self.rng, idx)
             x, rew, dn = self.sim.step(a)
             rew, dn = float(rew), bool(dn)
+            rewards.append(rew)
             self.counters.rollout_steps += 1
             depth += 1
             if record:
@@ -278,17 +282,19 @@ class _Level:
             masks = np.asarray(path_m, dtype=bool).reshape(len(path_a), self.n_actions)
             actions = np.asarray(path_a, dtype=np.int64)
             self.rec_roll.append(Rollout(node_id, np.stack(path_x), actions, masks, rew))
-        return rew
+        return rewards
 
     def _guided_rollout(self, node_id, x, rew, dn):
         """A rollout that follows ``rollout_fn`` (no legal sets are asked for)."""
         record = self.record
+        rewards: list[float] = []
         path_x, path_a = ([x.copy()] if record else None), []
         depth = self.nodes[node_id].depth
         while not dn and depth < self.depth_limit:
             a = int(self.rollout_fn(x))
             x, rew, dn = self.sim.step(a)
             rew, dn = float(rew), bool(dn)
+            rewards.append(rew)
             self.counters.rollout_steps += 1
             depth += 1
             if record:
@@ -297,38 +303,49 @@ class _Level:
         if record:
             masks = np.ones((len(path_a), self.n_actions), dtype=bool)
             self.rec_roll.append(Rollout(node_id, np.stack(path_x), np.asarray(path_a, dtype=np.int64), masks, rew))
-        return rew
+        return rewards
 
-    def backup(self, path, reward):
-        """Add the final reward to every traversed (node, action) pair; V = mean."""
-        for node_id, a in path:
+    def backup(self, path, rewards, root_reward):
+        """Back up one simulation: every traversed (node, action) pair gets its value sample; V = mean.
+
+        ``rewards`` are the rewards of the simulation's steps (``path`` entry j was taken at depth j).
+        ``backup == "final"``: every pair gets the final reward of the simulation (the paper). ``"mean"``:
+        the pair at depth j gets the mean reward of the steps after it, up to the depth limit, a simulation
+        that ended early (a completed handover) holding its last reward; earlier gains then count for more,
+        so the best window's first action is the one that gains first.
+        """
+        final = rewards[-1] if rewards else root_reward
+        if self.backup_rule == "mean" and path:
+            tail = np.asarray(rewards + [final] * (self.depth_limit - len(rewards)))
+            samples = np.cumsum(tail[::-1])[::-1] / np.arange(len(tail), 0, -1)
+        for j, (node_id, a) in enumerate(path):
             node = self.nodes[node_id]
             node.n[a] += 1
-            node.w[a] += reward
+            node.w[a] += samples[j] if self.backup_rule == "mean" else final
         self.counters.simulations += 1
 
     def simulate(self, c):
         """One UCT simulation: descend with Eq. 1, expand one edge, roll out, back up."""
-        node_id, path = 0, []
+        node_id, path, rewards = 0, [], []
         while True:
             node = self.nodes[node_id]
             if node.done or node.depth == self.depth_limit or node.legal is None:
-                reward = node.reward
                 break
             if node.unexpanded:
                 a = _pick(self.rng, node.unexpanded)
                 self.sim.set_state(node.snap)
                 path.append((node_id, a))
                 child, x, rew, dn, tr = self.expand(node_id, a)
-                reward = self.rollout(child, x, rew, dn, tr)
+                rewards.append(rew)
+                rewards += self.rollout(child, x, rew, dn, tr)
                 break
             if node.legal_idx.size == 0:
-                reward = node.reward
                 break
             a = _ucb_choice(node.n, node.w, node.legal_idx, c, self.rng)
             path.append((node_id, a))
             node_id = node.children[a]
-        self.backup(path, reward)
+            rewards.append(self.nodes[node_id].reward)
+        self.backup(path, rewards, self.nodes[0].reward)
 
     def trace(self, level, root_x, root_idx, best, next_x, done):
         """This level's LevelTrace, after its search and real step."""
@@ -363,6 +380,7 @@ def search(
     rho: float,
     final_exploration: float | None = None,
     rollout: Callable[[np.ndarray], int] | None = None,
+    backup: str = "final",
     record_trace: bool = False,
 ) -> SearchResult:
     """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1).
@@ -384,6 +402,8 @@ def search(
             i.e. Eq. 1 as the paper writes it. 0 → the best mean value.
         rollout: the rollout policy, features (D,) → action; None → uniformly random
             legal actions (the paper's UCT).
+        backup: "final" — V is the mean final reward of the simulations (the paper); "mean" — the mean
+            reward along each simulation after the edge (``_Level.backup``).
         record_trace: keep a LevelTrace per level (features, legal sets, rollouts).
 
     Returns:
@@ -396,6 +416,8 @@ def search(
     c = float(exploration)
     if not (math.isfinite(c) and c >= 0):
         raise ValueError(f"exploration must be finite and >= 0, got {exploration!r}")
+    if backup not in BACKUPS:
+        raise ValueError(f"backup must be one of {BACKUPS}, got {backup!r}")
     c_final = c if final_exploration is None else float(final_exploration)
     if not (math.isfinite(c_final) and c_final >= 0):
         raise ValueError(f"final_exploration must be finite and >= 0, got {final_exploration!r}")
@@ -409,7 +431,7 @@ def search(
     states, actions, values, traces = [], [], [], []
     root_snap, root_reward, done = origin, 0.0, False
     for level in range(1, int(horizon) + 1):
-        tree = _Level(sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout)
+        tree = _Level(sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout, backup)
         root_legal = tree.legal_at(root_x)
         root_idx = np.flatnonzero(root_legal.mask)
         if root_idx.size == 0:

@@ -73,7 +73,8 @@ class Presentation:
     ball's home, the presentation level p rises by ``rate`` per step towards 1; otherwise it falls by
     ``rate`` towards 0. The hand holding the ball moves ``p · reach`` (m) from its home horizontally towards
     the robot's nearer hand — the point ``side`` (m) to that side of the base centre, the side the ball is
-    on as the presentation starts (kept until it ends) — but never closer than ``gap`` (m) to that point. The ball stays at its height, above both cameras.
+    on as the presentation starts (kept until it ends) — but never closer than ``gap`` (m) to that point.
+    The ball stays at its height, above both cameras.
     ``reach = 0`` is a partner who holds the ball still (apart from the drift).
     """
 

@@ -21,7 +21,6 @@ def scripted_action(features: np.ndarray, *, wait_for_eye_contact: bool = True) 
     """The controller's action at a state (an index into the 27 actions)."""
     f = {name: features[i] for name, i in FEATURE_INDEX.items()}
     side = "l" if f["ball_y"] >= 0 else "r"
-    arm = "LA" if side == "l" else "RA"
     if abs(f["ball_bearing"]) > np.deg2rad(25) and f["ball_dist"] > 0.25:
         return action_index("B-RL" if f["ball_bearing"] > 0 else "B-RR")
     if f["ball_x"] > REACH_DISTANCE + 0.025:
