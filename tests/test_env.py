@@ -249,7 +249,8 @@ def test_the_human_presents_the_ball_to_a_near_robot_and_keeps_it_above_the_came
 
 
 @pytest.mark.parametrize(
-    ("options", "look_away"), [({"distance": 0.5, "attention": True}, 0.0), ({"distance": 0.25, "attention": False}, 1.0)]
+    ("options", "look_away"),
+    [({"distance": 0.5, "attention": True}, 0.0), ({"distance": 0.25, "attention": False}, 1.0)],
 )
 def test_no_presentation_from_afar_or_without_eye_contact(options, look_away):
     env = HandoverEnv(attention=AttentionProcess(p_look_away=look_away, p_look_back=1.0 - look_away))
@@ -328,5 +329,5 @@ def test_reward_is_the_documented_formula_and_its_terms_are_reported(weights):
     ],
 )
 def test_bad_world_settings_are_refused(bad):
-    with pytest.raises(ValueError, match="RewardWeights|Presentation|presentation"):
+    with pytest.raises(ValueError, match=r"RewardWeights|Presentation|presentation"):
         bad()

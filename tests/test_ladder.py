@@ -23,7 +23,8 @@ def test_scripted_completes_and_standing_still_does_not(table):
     assert rows.loc["scripted", "handovers"] == 3 and rows.loc["scripted", "steps_to_handover"] < 45
     assert rows.loc["stand_still", "handovers"] == 0 and np.isnan(rows.loc["stand_still", "steps_to_handover"])
     assert rows.loc["random", "handovers"] == 0
-    assert rows.loc["scripted", "reward_mean"] > rows.loc["stand_still", "reward_mean"] > rows.loc["random", "reward_mean"]
+    reward = rows["reward_mean"]
+    assert reward["scripted"] > reward["stand_still"] > reward["random"]
 
 
 def test_same_table_for_one_and_two_workers(config, table):
@@ -38,11 +39,8 @@ def test_saved_policies_are_found_in_iteration_order(tmp_path):
             folder.mkdir(parents=True)
             (folder / ("policy.npz" if algorithm == "pistam" else "policy.skops")).write_bytes(b"")
     found = saved_policies(tmp_path)
-    assert [(a, i) for a, i, _ in found] == [("baseline", 0), ("baseline", 1), ("baseline", 2)] + [
-        ("pistam", 0),
-        ("pistam", 1),
-        ("pistam", 2),
-    ]
+    expected = [(a, i) for a in ("baseline", "pistam") for i in (0, 1, 2)]
+    assert [(a, i) for a, i, _ in found] == expected
     assert found[0][2].suffix == ".skops" and found[-1][2].suffix == ".npz"
 
 

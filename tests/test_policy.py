@@ -144,11 +144,10 @@ def _shifted(x):
 def test_load_refuses_untrusted_types_and_unknown_files(tmp_path):
     import skops.io as sio
     from sklearn.linear_model import LogisticRegression
-
-    from pistam.policy import load
-
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import FunctionTransformer
+
+    from pistam.policy import load
 
     X, y = _handover_pairs(1)
     sio.dump(make_pipeline(FunctionTransformer(_shifted), LogisticRegression()).fit(X, y), tmp_path / "policy.skops")
