@@ -44,3 +44,50 @@ def affordance_heatmaps(
     return affordance_grids(
         theta, lambda xy: reference_robot_states(xy, attention=attention, env=env), extent=extent, cell=cell
     )
+
+
+REACH_DISTANCE = 0.20
+"""Base–ball distance (m) within which the presented ball is in arm's reach (the world's tests: 20–25 cm from
+the ball's home, about 10–20 cm from where the partner presents it)."""
+FAR_DISTANCE = 0.30
+"""Base–ball distance (m) from which the robot should still walk forward (paper Sec. V-B)."""
+
+
+def paper_statements(maps: list[HeatMap], action_names) -> list[dict]:
+    """The three heat-map statements of paper Sec. V-B, as fractions of 5 cm cells where each holds.
+
+    With log λ = max_a log f_a − log 2 per cell (Eq. 2), "afforded" means log f_a ≥ log λ:
+
+    1. ``body_forward_far``: B-F is afforded where the base is ≥ ``FAR_DISTANCE`` in front of the ball
+       (|y| ≤ 10 cm), and ``body_forward_near``: not afforded within ``REACH_DISTANCE`` in front of it;
+    2. ``head_right_left``: H-R is afforded where the robot stands on the left of the ball (y ≥ 10 cm),
+       in front of it (x ≤ −15 cm);
+    3. ``head_up_close``: H-U is afforded within ``REACH_DISTANCE`` + 5 cm in front of the ball.
+
+    Returns one dict per statement: statement, action, cells, holds (cells where it holds), fraction.
+    """
+    log_f = np.stack([m.log_values for m in maps])  # (A, ny, nx)
+    afforded = log_f >= log_f.max(axis=0) - np.log(2.0)
+    gx, gy = np.meshgrid(maps[0].x, maps[0].y)
+    distance = np.hypot(gx, gy)
+    front = gx < 0
+    index = {name: k for k, name in enumerate(action_names)}
+    regions = (
+        ("body_forward_far", "B-F", front & (-gx >= FAR_DISTANCE) & (np.abs(gy) <= 0.10), True),
+        ("body_forward_near", "B-F", front & (distance <= REACH_DISTANCE), False),
+        ("head_right_left", "H-R", (gy >= 0.10) & (gx <= -0.15), True),
+        ("head_up_close", "H-U", front & (distance <= REACH_DISTANCE + 0.05), True),
+    )
+    rows = []
+    for name, action, region, wanted in regions:
+        holds = afforded[index[action]][region] == wanted
+        rows.append(
+            dict(
+                statement=name,
+                action=action,
+                cells=int(region.sum()),
+                holds=int(holds.sum()),
+                fraction=float(holds.mean()),
+            )
+        )
+    return rows

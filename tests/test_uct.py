@@ -300,3 +300,43 @@ def test_errors_name_the_problem():
         run(sim, all_legal, 0, scale=np.array([1.0, 0.0]))
     with pytest.raises(ValueError, match="exploration"):
         run(sim, all_legal, 0, exploration=-1.0)
+
+
+def _first_actions(backup, seeds):
+    firsts = []
+    for seed in seeds:
+        sim = GridWalk(goal=(1, 0))
+        result = search(
+            sim, all_legal, search_rng(seed, 1, 1), horizon=2, exploration=0.3, simulations_per_legal=20,
+            scale=SCALE, rho=0.5, final_exploration=0.0, backup=backup,
+        )  # fmt: skip
+        firsts.append(int(result.actions[0]))
+    return firsts
+
+
+def test_mean_backup_takes_the_gaining_action_first():
+    """Goal one step away, H = 2: (+x, stay) and (stay, +x) end equally; only "mean" prefers +x now."""
+    assert _first_actions("mean", range(8)) == [1] * 8
+    assert 0 in _first_actions("final", range(8))  # the final reward cannot tell the two orders apart
+
+
+def test_mean_backup_values_are_path_means():
+    sim = GridWalk(goal=(3, 0))
+    result = search(
+        sim, all_legal, search_rng(0, 1, 1), horizon=1, exploration=0.0, simulations_per_legal=0,
+        scale=SCALE, rho=0.5, final_exploration=0.0, backup="mean",
+    )  # fmt: skip
+    assert result.values[0] == pytest.approx(1.0 / (1.0 + 2.0) ** 2)  # one step: the mean is that step's reward
+
+
+def test_guided_rollouts_follow_the_rollout_policy():
+    sim = GridWalk(goal=(3, 0))
+    result = search(
+        sim, all_legal, search_rng(0, 1, 1), horizon=3, exploration=0.3, simulations_per_legal=2,
+        scale=SCALE, rho=0.5, rollout=lambda x: 4, record_trace=True,
+    )  # fmt: skip
+    rollouts = [r for level in result.trace for r in level.rollouts]
+    steps = np.concatenate([r.actions for r in rollouts])
+    assert len(steps) == result.rollout_steps > 0 and np.all(steps == 4)
+    with pytest.raises(ValueError, match="backup must be one of"):
+        search(sim, all_legal, search_rng(0, 1, 1), horizon=1, scale=SCALE, rho=0.5, backup="max")
