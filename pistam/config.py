@@ -60,6 +60,12 @@ class Config:
     or "mean" — the mean reward along the simulation after the edge. With "final" every order of the best
     window's actions has the same value, so a*_1 is any member of it (the labels scatter over B-F, LA-U,
     H-L, … at the same state); "mean" puts the action that gains first first. Measured in the README."""
+    value: str = "best"
+    """The V of Eq. 1: "average" — the mean of an edge's back-ups (UCT as the paper uses it), or "best" — the
+    best back-up through the edge. The simulator is deterministic given its snapshot (the env's random state
+    is part of it), so the best window found is exactly what the real steps will get; averaging mixes in
+    the random actions tried below an edge, and the same state searched with another seed gets another
+    label about one time in three (benchmarks/bench_expert.py; measured in the README)."""
     policy: str = "gmm"
     """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification, Sec. V-A, on the
     policy's state encoding, ``pistam.policy``), "gmm-raw" (the GMM on the 36 raw features), or a
@@ -73,6 +79,11 @@ class Config:
     """Steps per evaluation trial (a completed handover ends it early; remaining steps count as reward 1)."""
     trial_seed: int = 10_000
     """Trial k starts from Δ with seed trial_seed + k, the same for π-STAM and the baseline."""
+    theta_encoding: str = "handover"
+    """How θ sees the state: "raw" — one Gaussian mixture per action over the 36 raw features (the paper's
+    θ), or "handover" — over ``pistam.encoding``'s continuous features, with a Bernoulli factor per bit
+    (``pistam.sta``). On the raw features the bits and clipped image coordinates make every density a
+    near-delta (log f − log λ down to −15 000 nats), so the affordance-legal set is one action."""
     k_max: int = 3
     """Largest number of Gaussian components per action (chosen by BIC), for θ and for the policy."""
     reg_covar: float = 1e-2
@@ -119,6 +130,8 @@ class Config:
         need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
         need(self.rollout in ROLLOUTS, "rollout", f"one of {ROLLOUTS}")
         need(self.backup in ("final", "mean"), "backup", 'one of ("final", "mean")')
+        need(self.value in ("average", "best"), "value", 'one of ("average", "best")')
+        need(self.theta_encoding in ("raw", "handover"), "theta_encoding", 'one of ("raw", "handover")')
         need(self.policy in POLICIES, "policy", f"one of {POLICIES}")
         need(
             isinstance(self.rollins, int) and not isinstance(self.rollins, bool) and self.rollins >= 1,

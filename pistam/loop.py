@@ -83,6 +83,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         feature_names=FEATURE_NAMES,
         k_max=config.k_max,
         reg_covar=config.reg_covar,
+        encoding="" if config.theta_encoding == "raw" else config.theta_encoding,
         seed=_seed(config.seed, iteration, 2),
     )
     return policy, theta
@@ -154,6 +155,7 @@ def search_state(
         final_exploration=config.final_exploration,
         rollout=rollout_function(config, policy),
         backup=config.backup,
+        value=config.value,
         record_trace=record_trace,
     )
 

@@ -14,6 +14,12 @@ states), but ``log_affordances`` returns the density in ORIGINAL feature units:
 ``log f_a(s) = GaussianMixture.score_samples(z) - sum(log(scale))`` with
 ``z = (s - shift) / scale`` (the Jacobian of the standardisation). The Jacobian is
 common to all actions, so it does not change the legal set of Eq. 2.
+
+Encoding. ``encoding=""`` (the paper's θ) is a mixture over every raw feature. ``encoding="handover"``
+maps the raw state through ``pistam.encoding.encode`` first: the mixture is over the continuous encoded
+features and each bit (hands closed, attention) has a Bernoulli factor per action, Laplace-smoothed —
+``f_a(s) = GMM_a(c) · Π_j Bern(b_j; p_aj)`` — so a bit never turns a density into a near-delta, and the
+attention bit still separates actions seen with and without eye contact (the social rule's prior).
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ REASON_NAMES = ("none", "affordance", "random", "all")
 _LOG_2 = float(np.log(2.0))
 _ARRAY_KEYS = ("weights", "means", "precisions_cholesky", "n_components", "n_samples", "shift", "scale")
 _THETA_KEYS = (*_ARRAY_KEYS, "action_names", "feature_names")
+ENCODINGS = ("", "handover")
 
 
 # ----------------------------------------------------------------------------- theta
@@ -62,6 +69,11 @@ class Theta:
     scale: np.ndarray
     action_names: tuple[str, ...]
     feature_names: tuple[str, ...]
+    encoding: str = ""
+    """"" — the mixtures are over ``feature_names``; "handover" — over the encoded continuous features, with
+    ``bit_log_p`` for the bits (module docstring). ``feature_names`` always names the raw input."""
+    bit_log_p: np.ndarray | None = None
+    """(A, B, 2) log probability of each bit being 0 / 1 per action (encoding "handover")."""
 
     def __post_init__(self):
         ints = ("n_components", "n_samples")
@@ -71,7 +83,19 @@ class Theta:
             object.__setattr__(self, key, arr)
         object.__setattr__(self, "action_names", tuple(str(a) for a in self.action_names))
         object.__setattr__(self, "feature_names", tuple(str(f) for f in self.feature_names))
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"Theta.encoding must be one of {ENCODINGS}, got {self.encoding!r}")
+        bits = np.zeros((len(self.action_names), 0, 2)) if self.bit_log_p is None else self.bit_log_p
+        bits = np.array(bits, dtype=np.float64)
+        bits.setflags(write=False)
+        object.__setattr__(self, "bit_log_p", bits)
         a, d = len(self.action_names), len(self.feature_names)
+        if self.encoding:
+            from pistam.encoding import BIT_COLUMNS, ENCODED_NAMES
+
+            d = len(ENCODED_NAMES) - len(BIT_COLUMNS)
+            if bits.shape != (a, len(BIT_COLUMNS), 2) or not np.all(np.isfinite(bits)):
+                raise ValueError(f"Theta.bit_log_p must be finite with shape {(a, len(BIT_COLUMNS), 2)}")
         k = self.weights.shape[1] if self.weights.ndim == 2 else -1
         shapes = ((a, k), (a, k, d), (a, k, d, d), (a,), (a,), (d,), (d,))
         for key, shape in zip(_ARRAY_KEYS, shapes, strict=True):
@@ -103,6 +127,8 @@ class Theta:
         arrays = {key: getattr(self, key) for key in _ARRAY_KEYS}
         arrays["action_names"] = np.array(self.action_names, dtype=str)
         arrays["feature_names"] = np.array(self.feature_names, dtype=str)
+        arrays["encoding"] = np.array(self.encoding, dtype=str)
+        arrays["bit_log_p"] = self.bit_log_p
         save_npz_atomic(path, arrays)
 
     @classmethod
@@ -113,6 +139,9 @@ class Theta:
             if missing:
                 raise ValueError(f"{path} is not a saved Theta: missing {missing}; write it with Theta.save")
             fields = {key: data[key] for key in _THETA_KEYS}
+            if "encoding" in data.files:
+                fields["encoding"] = str(data["encoding"])
+                fields["bit_log_p"] = data["bit_log_p"]
         fields["action_names"] = tuple(fields["action_names"].tolist())
         fields["feature_names"] = tuple(fields["feature_names"].tolist())
         return cls(**fields)
@@ -128,6 +157,7 @@ def fit_theta(
     reg_covar: float = 1e-2,
     min_samples: int = 2,
     min_samples_per_component: int = 8,
+    encoding: str = "",
     seed: int,
 ) -> Theta:
     """Fit the affordance signature: one mixture per action (Eq. 3).
@@ -165,10 +195,31 @@ def fit_theta(
             "k_max, min_samples, min_samples_per_component must be >= 1 and reg_covar > 0, "
             f"got {k_max}, {min_samples}, {mps}, {reg_covar}"
         )
-    shift, scale = standardisation(states)
+    if encoding not in ENCODINGS:
+        raise ValueError(f"encoding must be one of {ENCODINGS}, got {encoding!r}")
+    continuous, bits = _split(states, encoding)
+    bit_log_p = None
+    if encoding:
+        labels = actions.astype(np.int64)
+        ones = np.stack([bits[labels == j].sum(axis=0) for j in range(a)])
+        counts = np.bincount(labels, minlength=a)[:, None]
+        p_one = (ones + 1.0) / (counts + 2.0)  # Laplace smoothing
+        bit_log_p = np.log(np.stack([1.0 - p_one, p_one], axis=-1))
+    shift, scale = standardisation(continuous)
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
-    mix = fit_mixtures((states - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
-    return Theta(*mix, shift, scale, tuple(action_names), tuple(feature_names))
+    mix = fit_mixtures((continuous - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
+    return Theta(*mix, shift, scale, tuple(action_names), tuple(feature_names), encoding, bit_log_p)
+
+
+def _split(states: np.ndarray, encoding: str) -> tuple[np.ndarray, np.ndarray]:
+    """(continuous (n, D'), bits (n, B) 0/1 ints) of raw states under ``encoding``."""
+    if not encoding:
+        return states, np.zeros((len(states), 0), dtype=np.int64)
+    from pistam.encoding import BIT_COLUMNS, encode
+
+    z = encode(states)
+    columns = np.asarray(BIT_COLUMNS)
+    return np.delete(z, columns, axis=1), (z[:, columns] > 0.5).astype(np.int64)
 
 
 def log_affordances(theta: Theta, states) -> np.ndarray:
@@ -184,10 +235,12 @@ def log_affordances(theta: Theta, states) -> np.ndarray:
     d = len(theta.feature_names)
     if z.ndim != 2 or z.shape[1] != d:
         raise ValueError(f"states must have shape ({d},) or (n, {d}) to match theta, got {s.shape}")
-    z = z - theta.shift
     if not np.isfinite(z).all():
         raise ValueError("states contain NaN or inf; affordances are undefined there")
-    out = mixture_log_density(z / theta.scale, theta._prepared)
+    continuous, bits = _split(z, theta.encoding)
+    out = mixture_log_density((continuous - theta.shift) / theta.scale, theta._prepared)
+    for j in range(bits.shape[1]):
+        out = out + theta.bit_log_p[:, j, :].T[bits[:, j]]
     return out[0] if single else out
 
 

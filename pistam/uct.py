@@ -45,6 +45,7 @@ from pistam.trace import Expansion, LevelTrace, NodeRecord, Rollout, SearchResul
 #: Why an action is legal: index = ``LegalSetLike.reason`` code.
 REASON_NAMES = ("none", "affordance", "random", "all")
 BACKUPS = ("final", "mean")
+VALUES = ("average", "best")
 _REASON_AFFORDANCE, _REASON_RANDOM, _REASON_ALL = 1, 2, 3
 
 
@@ -113,6 +114,7 @@ class _Node:
     legal: LegalSetLike | None
     n: np.ndarray  # (A,) n(s, a)
     w: np.ndarray  # (A,) summed final rewards; V(T(s, a)) = w / n
+    best: np.ndarray  # (A,) the best value sample of the edge (for value="best")
     legal_idx: np.ndarray  # legal action indices, ascending
     unexpanded: list[int]
     children: dict[int, int] = field(default_factory=dict)
@@ -121,7 +123,9 @@ class _Node:
 def _new_node(snap, depth, reward, done, legal, n_actions):
     idx = np.zeros(0, dtype=np.int64) if legal is None else np.flatnonzero(legal.mask)
     zeros = np.zeros(n_actions)
-    return _Node(snap, depth, reward, done, legal, zeros.astype(np.int64), zeros, idx, idx.tolist())
+    return _Node(
+        snap, depth, reward, done, legal, zeros.astype(np.int64), zeros, np.full(n_actions, -np.inf), idx, idx.tolist()
+    )
 
 
 class _DepthIndex:
@@ -155,10 +159,12 @@ def _pick(rng, options):
     return int(options[0] if k == 1 else options[rng.integers(k)])
 
 
-def _ucb_choice(n, w, legal_idx, c, rng):
-    """Eq. 1 over ``legal_idx`` (all with n > 0): argmax V + C·sqrt(log Σn / n), random ties."""
+def _ucb_choice(n, w, legal_idx, c, rng, best=None):
+    """Eq. 1 over ``legal_idx`` (all with n > 0): argmax V + C·sqrt(log Σn / n), random ties.
+
+    V is the mean sample ``w / n`` (UCT), or the edge's best sample when ``best`` is given."""
     nl = n[legal_idx]
-    score = w[legal_idx] / nl
+    score = w[legal_idx] / nl if best is None else best[legal_idx]
     if c:
         score = score + c * np.sqrt(math.log(nl.sum()) / nl)
     return _pick(rng, legal_idx[score == score.max()])
@@ -188,6 +194,7 @@ class _Level:
     record: bool
     rollout_fn: Callable[[np.ndarray], int] | None = None
     backup_rule: str = "final"
+    value_rule: str = "average"
     nodes: list[_Node] = field(default_factory=list)
     index: list[_DepthIndex] = field(default_factory=list)
     rec_nodes: list[NodeRecord] = field(default_factory=list)
@@ -321,7 +328,10 @@ class _Level:
         for j, (node_id, a) in enumerate(path):
             node = self.nodes[node_id]
             node.n[a] += 1
-            node.w[a] += samples[j] if self.backup_rule == "mean" else final
+            sample = samples[j] if self.backup_rule == "mean" else final
+            node.w[a] += sample
+            if sample > node.best[a]:
+                node.best[a] = sample
         self.counters.simulations += 1
 
     def simulate(self, c):
@@ -341,7 +351,9 @@ class _Level:
                 break
             if node.legal_idx.size == 0:
                 break
-            a = _ucb_choice(node.n, node.w, node.legal_idx, c, self.rng)
+            a = _ucb_choice(
+                node.n, node.w, node.legal_idx, c, self.rng, node.best if self.value_rule == "best" else None
+            )
             path.append((node_id, a))
             node_id = node.children[a]
             rewards.append(self.nodes[node_id].reward)
@@ -351,7 +363,7 @@ class _Level:
         """This level's LevelTrace, after its search and real step."""
         root = self.nodes[0]
         values = np.full(self.n_actions, np.nan)
-        values[root_idx] = root.w[root_idx] / root.n[root_idx]
+        values[root_idx] = (root.w / root.n if self.value_rule == "average" else root.best)[root_idx]
         return LevelTrace(
             level=level,
             depth_limit=self.depth_limit,
@@ -381,6 +393,7 @@ def search(
     final_exploration: float | None = None,
     rollout: Callable[[np.ndarray], int] | None = None,
     backup: str = "final",
+    value: str = "average",
     record_trace: bool = False,
 ) -> SearchResult:
     """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1).
@@ -404,6 +417,8 @@ def search(
             legal actions (the paper's UCT).
         backup: "final" — V is the mean final reward of the simulations (the paper); "mean" — the mean
             reward along each simulation after the edge (``_Level.backup``).
+        value: the V of Eq. 1: "average" — the mean of an edge's samples (UCT); "best" — its best sample,
+            the value of the best window found through it (exact for a deterministic simulator).
         record_trace: keep a LevelTrace per level (features, legal sets, rollouts).
 
     Returns:
@@ -418,6 +433,8 @@ def search(
         raise ValueError(f"exploration must be finite and >= 0, got {exploration!r}")
     if backup not in BACKUPS:
         raise ValueError(f"backup must be one of {BACKUPS}, got {backup!r}")
+    if value not in VALUES:
+        raise ValueError(f"value must be one of {VALUES}, got {value!r}")
     c_final = c if final_exploration is None else float(final_exploration)
     if not (math.isfinite(c_final) and c_final >= 0):
         raise ValueError(f"final_exploration must be finite and >= 0, got {final_exploration!r}")
@@ -431,7 +448,9 @@ def search(
     states, actions, values, traces = [], [], [], []
     root_snap, root_reward, done = origin, 0.0, False
     for level in range(1, int(horizon) + 1):
-        tree = _Level(sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout, backup)
+        tree = _Level(
+            sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout, backup, value
+        )
         root_legal = tree.legal_at(root_x)
         root_idx = np.flatnonzero(root_legal.mask)
         if root_idx.size == 0:
@@ -445,13 +464,13 @@ def search(
         for _ in range((1 + int(simulations_per_legal)) * root_idx.size):
             tree.simulate(c)
         root = tree.nodes[0]
-        best = _ucb_choice(root.n, root.w, root_idx, c_final, rng)  # a*_h, Eq. 1
+        best = _ucb_choice(root.n, root.w, root_idx, c_final, rng, root.best if value == "best" else None)  # Eq. 1
         sim.set_state(root_snap)
         next_x, next_r, done = sim.step(best)
         next_x, done = np.array(next_x, dtype=np.float64), bool(done)
         states.append(root_x)
         actions.append(best)
-        values.append(root.w[best] / root.n[best])
+        values.append(root.w[best] / root.n[best] if value == "average" else root.best[best])
         if record_trace:
             traces.append(tree.trace(level, root_x, root_idx, best, next_x, done))
         if done or level == horizon:
