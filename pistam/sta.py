@@ -17,7 +17,8 @@ common to all actions, so it does not change the legal set of Eq. 2.
 
 Encoding. ``encoding=""`` (the paper's θ) is a mixture over every raw feature. ``encoding="handover"``
 maps the raw state through ``pistam.encoding.encode`` first: the mixture is over the continuous encoded
-features and each bit (hands closed, attention) has a Bernoulli factor per action, Laplace-smoothed —
+features and each bit (hands closed, attention) has a Bernoulli factor per action (additive smoothing
+``bit_smoothing``, 1e-4 by default: a bit never seen with an action costs about 9 + log n nats) —
 ``f_a(s) = GMM_a(c) · Π_j Bern(b_j; p_aj)`` — so a bit never turns a density into a near-delta, and the
 attention bit still separates actions seen with and without eye contact (the social rule's prior).
 """
@@ -158,6 +159,7 @@ def fit_theta(
     min_samples: int = 2,
     min_samples_per_component: int = 8,
     encoding: str = "",
+    bit_smoothing: float = 1e-4,
     seed: int,
 ) -> Theta:
     """Fit the affordance signature: one mixture per action (Eq. 3).
@@ -203,7 +205,7 @@ def fit_theta(
         labels = actions.astype(np.int64)
         ones = np.stack([bits[labels == j].sum(axis=0) for j in range(a)])
         counts = np.bincount(labels, minlength=a)[:, None]
-        p_one = (ones + 1.0) / (counts + 2.0)  # Laplace smoothing
+        p_one = (ones + bit_smoothing) / (counts + 2.0 * bit_smoothing)  # additive smoothing
         bit_log_p = np.log(np.stack([1.0 - p_one, p_one], axis=-1))
     shift, scale = standardisation(continuous)
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))

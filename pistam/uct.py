@@ -418,7 +418,9 @@ def search(
         backup: "final" — V is the mean final reward of the simulations (the paper); "mean" — the mean
             reward along each simulation after the edge (``_Level.backup``).
         value: the V of Eq. 1: "average" — the mean of an edge's samples (UCT); "best" — its best sample,
-            the value of the best window found through it (exact for a deterministic simulator).
+            the value of the best window found through it (exact for a deterministic simulator); with
+            ``final_exploration == 0`` a*_h is then the first of exactly tied actions (the same state gets
+            the same label whatever the seed).
         record_trace: keep a LevelTrace per level (features, legal sets, rollouts).
 
     Returns:
@@ -464,7 +466,10 @@ def search(
         for _ in range((1 + int(simulations_per_legal)) * root_idx.size):
             tree.simulate(c)
         root = tree.nodes[0]
-        best = _ucb_choice(root.n, root.w, root_idx, c_final, rng, root.best if value == "best" else None)  # Eq. 1
+        if value == "best" and c_final == 0:  # the best window found; exact ties go to the first action
+            best = int(root_idx[np.argmax(root.best[root_idx])])
+        else:
+            best = _ucb_choice(root.n, root.w, root_idx, c_final, rng, root.best if value == "best" else None)  # Eq. 1
         sim.set_state(root_snap)
         next_x, next_r, done = sim.step(best)
         next_x, done = np.array(next_x, dtype=np.float64), bool(done)

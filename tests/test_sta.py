@@ -284,3 +284,59 @@ def test_heat_map_rejects_fractional_extent():
         sta.affordance_grid(theta, 0, make_states, extent=(-0.75, 0.12, -0.4, 0.4))
     with pytest.raises(ValueError, match="not in feature_names"):
         sta.reference_states(np.zeros(2), theta.feature_names, x_name="robot_x")
+
+
+# -- θ on the encoded handover state ------------------------------------------------------------------------
+
+
+def _handover_d0(prior="random", seed=3):
+    from pistam.datasets import initial_dataset
+    from pistam.env import FEATURE_NAMES, HandoverEnv
+
+    d0 = initial_dataset(HandoverEnv(), prior=prior, per_action=6, walk=4, seed=seed)
+    return d0[list(FEATURE_NAMES)].to_numpy(), d0["action"].to_numpy()
+
+
+def test_encoded_theta_is_mixture_plus_bernoulli_and_survives_save(tmp_path):
+    from sklearn.mixture import GaussianMixture
+
+    from pistam.encoding import BIT_COLUMNS, encode
+    from pistam.env import ACTION_NAMES, FEATURE_NAMES
+
+    X, y = _handover_d0()
+    theta = sta.fit_theta(X, y, action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, encoding="handover", seed=0)
+    assert theta.means.shape[-1] == 17 and theta.bit_log_p.shape == (27, 3, 2)
+    z = encode(X[:7])
+    bits = (z[:, list(BIT_COLUMNS)] > 0.5).astype(int)
+    c = (np.delete(z, list(BIT_COLUMNS), axis=1) - theta.shift) / theta.scale
+    a, k = 4, theta.n_components[4]
+    gm = GaussianMixture(n_components=k, covariance_type="full")
+    gm.weights_, gm.means_ = theta.weights[a, :k], theta.means[a, :k]
+    gm.precisions_cholesky_ = theta.precisions_cholesky[a, :k]
+    expected = gm.score_samples(c) - np.log(theta.scale).sum() + theta.bit_log_p[a, np.arange(3), bits].sum(axis=1)
+    np.testing.assert_allclose(sta.log_affordances(theta, X[:7])[:, a], expected, atol=1e-8)
+    theta.save(tmp_path / "theta.npz")
+    again = sta.Theta.load(tmp_path / "theta.npz")
+    assert again.encoding == "handover"
+    np.testing.assert_array_equal(sta.log_affordances(again, X), sta.log_affordances(theta, X))
+
+
+def test_encoded_eye_contact_theta_keeps_the_social_rule():
+    """Without eye contact only head and null were labelled: every arm or hand action falls below λ."""
+    from pistam.datasets import NO_EYE_CONTACT_ACTIONS
+    from pistam.env import ACTION_NAMES, FEATURE_INDEX, FEATURE_NAMES
+
+    X, y = _handover_d0("eye_contact")
+    theta = sta.fit_theta(X, y, action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, encoding="handover", seed=0)
+    looked_away = X[X[:, FEATURE_INDEX["attention"]] < 0.5]
+    log_f = sta.log_affordances(theta, looked_away)
+    others = [a for a in range(27) if a not in NO_EYE_CONTACT_ACTIONS]
+    gap = log_f[:, list(NO_EYE_CONTACT_ACTIONS)].max(axis=1) - log_f[:, others].max(axis=1)
+    assert np.mean(gap > np.log(2.0)) > 0.9  # Eq. 2: none of them legal by affordance, in 9 states of 10
+    assert np.all(np.isfinite(log_f[:, theta.active])) and np.median(gap) < 100  # bounded, not a near-delta
+    loose = sta.fit_theta(
+        X, y, action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, encoding="handover", bit_smoothing=1.0, seed=0
+    )
+    loose_f = sta.log_affordances(loose, looked_away)
+    loose_gap = loose_f[:, list(NO_EYE_CONTACT_ACTIONS)].max(axis=1) - loose_f[:, others].max(axis=1)
+    assert np.mean(loose_gap > np.log(2.0)) < np.mean(gap > np.log(2.0))  # the smoothing is what keeps it

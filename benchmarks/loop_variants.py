@@ -1,0 +1,73 @@
+"""Algorithm 1 under named settings, side by side: reward, handovers and expansions per iteration.
+
+Each variant is the default ``Config`` with a few fields changed (``VARIANTS``, or ``--set k=v,...`` for one
+more); each runs π-STAM and the baseline (no recordings, figures or ladder) in its own process, under
+``--out/<variant>/``, and the table of every variant's ``iterations.parquet`` is printed and written to
+``--out/variants.parquet``. The numbers quoted in the README come from this script.
+
+    python benchmarks/loop_variants.py --variants default,paper --workers 2 [--out data/runs/variants]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pandas as pd
+from joblib import Parallel, delayed
+
+from pistam.config import Config
+from pistam.experiment import reproduce
+
+VARIANTS: dict[str, dict] = {
+    "default": {},
+    "paper": dict(
+        rollout="random",
+        backup="final",
+        value="average",
+        policy="gmm-raw",
+        theta_encoding="raw",
+        policy_data="all",
+        rollins=1,
+        present_reach=0.0,
+    ),
+    "paper-world": dict(present_reach=0.0),
+    "random-rollouts": dict(rollout="random"),
+    "final-average": dict(backup="final", value="average"),
+    "raw-gmm": dict(policy="gmm-raw", theta_encoding="raw"),
+    "all-data": dict(policy_data="all"),
+    "one-rollin": dict(rollins=1),
+    "random_forest": dict(policy="random_forest"),
+    "hist_gradient_boosting": dict(policy="hist_gradient_boosting"),
+}
+"""The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
+
+
+def run_variant(name: str, overrides: dict, out: Path) -> pd.DataFrame:
+    config = Config(record=False).replace(**overrides)
+    experiment = reproduce(config, out / name, figures=False, progress=False, ladder=False)
+    return experiment.tables["iterations"].assign(variant=name)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--variants", default="default,paper", help=f"comma-separated, from {list(VARIANTS)}")
+    parser.add_argument("--set", help="one more variant 'custom': comma-separated field=JSON value pairs")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", default="data/runs/variants")
+    args = parser.parse_args()
+    chosen = {name: VARIANTS[name] for name in args.variants.split(",") if name}
+    if args.set:
+        chosen["custom"] = {k: json.loads(v) for k, v in (pair.split("=", 1) for pair in args.set.split(","))}
+    out = Path(args.out)
+    frames = Parallel(n_jobs=args.workers)(delayed(run_variant)(n, o, out) for n, o in chosen.items())
+    table = pd.concat(frames, ignore_index=True)
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_parquet(out / "variants.parquet", index=False)
+    columns = ["variant", "algorithm", "iteration", "reward_mean", "success_rate", "expanded", "iteration_seconds"]
+    print(table[columns].to_string(index=False, float_format="%.3f"))
+
+
+if __name__ == "__main__":
+    main()
