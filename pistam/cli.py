@@ -4,6 +4,7 @@
 - ``pistam train`` — one algorithm (π-STAM or the baseline) on a config.
 - ``pistam evaluate`` — the reference ladder (random, stand-still, scripted, UCT as the controller) and every
   saved π_i of a run folder, on the run's trial seeds; writes ``ladder.parquet``.
+- ``pistam report RUN`` — a run's results as the README's markdown tables.
 - ``pistam demo`` — one scripted handover episode.
 """
 
@@ -116,6 +117,13 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from pistam.experiment import results_markdown
+
+    print(results_markdown(args.run))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -129,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--seed", type=int, help="root seed (default: the config's, 0)")
         p.add_argument("--out", help="run folder (default data/runs/<name>)")
         p.add_argument("--recordings", help="folder for the .rrd files (default recordings/<name>)")
-        p.add_argument("--prior", choices=("random", "eye_contact"), help="the D0 prior")
+        p.add_argument("--prior", choices=("random", "eye_contact", "demonstrations"), help="the D0 prior")
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -145,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--workers", type=int, help="processes for the trials (default: all cores)")
     ev.add_argument("--out", help="where to write the table (default RUN/ladder.parquet)")
     ev.set_defaults(func=_evaluate)
+    rep = sub.add_parser("report", help="print a reproduce run's results as the README's markdown tables")
+    rep.add_argument("run", help="a run folder written by pistam reproduce")
+    rep.set_defaults(func=_report)
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=_demo)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-PRIORS = ("random", "eye_contact")
+PRIORS = ("random", "eye_contact", "demonstrations")
 ROLLOUTS = ("random", "null", "policy")
 POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 
@@ -54,7 +54,8 @@ class Config:
     d0_walk: int = 12
     """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself."""
     prior: str = "random"
-    """D0: "random" (labels uniform) or "eye_contact" (only head rotations and null without eye contact)."""
+    """D0: "random" (labels uniform, Algorithm 1), "eye_contact" (only head rotations and null without eye
+    contact), or "demonstrations" (scripted example episodes, which the paper allows as D0; not the default)."""
     backup: str = "mean"
     """What UCT backs up (the V of Eq. 1): "final" — the final reward of each simulation (the paper's words),
     or "mean" — the mean reward along the simulation after the edge. With "final" every order of the best

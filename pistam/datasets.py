@@ -2,6 +2,9 @@
 
 - ``random``: states from Δ (each a Δ start followed by a short random walk, so that D0 covers more than the
   start positions themselves), each labelled with an action drawn uniformly from all 27.
+- ``demonstrations``: example demonstrations (the paper allows them as D0, Sec. IV): episodes of the scripted
+  controller (``pistam.env.scripted``) from Δ, one action in ``walk + 1`` replaced by a random one so that the
+  states leave the controller's own path, every state labelled with the controller's action there.
 - ``eye_contact``: the social rule as prior knowledge (paper Sec. V-B): the same states, half of them with
   the attention bit on and half off; with eye contact the label is any of the 27 actions, without it only a
   head rotation or the null action. θ0 fitted on it makes arm and hand actions unafforded while the human
@@ -14,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from pistam.aggregation import pairs_to_frame
-from pistam.config import Config
+from pistam.config import PRIORS, Config
 from pistam.env import FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.actions import HEAD_ACTIONS
 
@@ -41,6 +44,23 @@ def random_states(
     return out
 
 
+def demonstration_pairs(
+    env: HandoverEnv, n: int, *, walk: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """(n, D) states of scripted episodes from Δ and (n,) the scripted action at each (see the module doc)."""
+    from pistam.env.scripted import scripted_action
+
+    states, actions = np.empty((n, len(FEATURE_NAMES))), np.empty(n, dtype=np.int64)
+    obs, _ = env.reset(seed=int(rng.integers(1 << 31)))
+    for k in range(n):
+        states[k], actions[k] = obs, scripted_action(obs)
+        step = actions[k] if rng.random() >= 1.0 / (walk + 1) else int(rng.integers(N_ACTIONS))
+        obs, _, terminated, truncated, _ = env.step(step)
+        if terminated or truncated:
+            obs, _ = env.reset(seed=int(rng.integers(1 << 31)))
+    return states, actions
+
+
 def initial_dataset(env: HandoverEnv, *, prior: str, per_action: int, walk: int, seed: int) -> pd.DataFrame:
     """D0 with ``per_action × 27`` rows, columns = the state features + ``action`` + ``source``."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD0]))
@@ -48,6 +68,8 @@ def initial_dataset(env: HandoverEnv, *, prior: str, per_action: int, walk: int,
     if prior == "random":
         states = random_states(env, n, walk=walk, rng=rng)
         actions = rng.integers(N_ACTIONS, size=n)
+    elif prior == "demonstrations":
+        states, actions = demonstration_pairs(env, n, walk=walk, rng=rng)
     elif prior == "eye_contact":
         wanted = rng.permutation(np.arange(n) % 2 == 0)
         states = random_states(env, n, walk=walk, rng=rng, attention=wanted)
@@ -55,7 +77,7 @@ def initial_dataset(env: HandoverEnv, *, prior: str, per_action: int, walk: int,
         allowed = np.array(NO_EYE_CONTACT_ACTIONS)
         actions = np.where(looking, rng.integers(N_ACTIONS, size=n), allowed[rng.integers(len(allowed), size=n)])
     else:
-        raise ValueError(f"prior must be 'random' or 'eye_contact', got {prior!r}")
+        raise ValueError(f"prior must be one of {PRIORS}, got {prior!r}")
     return pairs_to_frame(states, actions, FEATURE_NAMES, source="d0", iteration=0)
 
 

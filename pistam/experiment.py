@@ -77,3 +77,60 @@ def reproduce(
 
         written = write_figures(out_dir, tables=tables, runs=runs, config=config, ladder=table)
     return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table)
+
+
+def results_markdown(out_dir: str | Path) -> str:
+    """The README's results tables, from a ``reproduce`` run folder's parquet files.
+
+    One row per iteration (reward ± std and handovers of both algorithms, expansions per search, seconds per
+    iteration), then the reference ladder (best first).
+    """
+    out_dir = Path(out_dir)
+    iterations = pd.read_parquet(out_dir / "iterations.parquet")
+    trials = pd.read_parquet(out_dir / "trials.parquet")
+    searches = pd.read_parquet(out_dir / "searches.parquet")
+    handovers = trials.groupby(["algorithm", "iteration"])["success"].sum()
+    n_trials = trials.groupby(["algorithm", "iteration"]).size()
+    per_search = searches.groupby(["algorithm", "iteration"])[["expanded", "expanded_affordance", "expanded_random"]]
+    per_search = per_search.mean()
+    algorithms = [a for a in ("pistam", "baseline") if a in set(iterations["algorithm"])]
+    names = {"pistam": "π-STAM", "baseline": "baseline"}
+    header = ["iteration"]
+    for a in algorithms:
+        header += [f"{names[a]} reward (± std)", f"{names[a]} handovers"]
+    for a in algorithms:
+        header += [f"{names[a]} expanded / search"]
+    for a in algorithms:
+        header += [f"{names[a]} s / iteration"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    rows = iterations.set_index(["algorithm", "iteration"])
+    for i in sorted(set(iterations["iteration"])):
+        cells = [f"{i} (π0 on D0)" if i == 0 else str(i)]
+        for a in algorithms:
+            r = rows.loc[(a, i)]
+            cells += [f"{r.reward_mean:.3f} ± {r.reward_std:.3f}", f"{handovers[(a, i)]}/{n_trials[(a, i)]}"]
+        for a in algorithms:
+            if i == 0:
+                cells.append("—")
+            elif a == "pistam":
+                s = per_search.loc[(a, i)]
+                cells.append(
+                    f"{s.expanded:.0f} ({s.expanded_affordance:.0f} by affordance, {s.expanded_random:.0f} by ε)"
+                )
+            else:
+                cells.append(f"{per_search.loc[(a, i)].expanded:.0f}")
+        for a in algorithms:
+            cells.append("—" if i == 0 else f"{rows.loc[(a, i)].iteration_seconds:.1f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    text = "\n".join(lines)
+    if (out_dir / "ladder.parquet").exists():
+        ladder = pd.read_parquet(out_dir / "ladder.parquet").sort_values("reward_mean", ascending=False)
+        rows = ["| controller | reward (± std) | handovers | mean steps to handover |", "|---|---|---|---|"]
+        for r in ladder.itertuples():
+            name = r.controller if r.controller != "pi" else f"π_{r.iteration} ({names.get(r.algorithm, r.algorithm)})"
+            if r.controller == "uct_theta":
+                name = f"uct_theta (θ_{r.iteration} of π-STAM)"
+            steps = "—" if pd.isna(r.steps_to_handover) else f"{r.steps_to_handover:.1f}"
+            rows.append(f"| {name} | {r.reward_mean:.3f} ± {r.reward_std:.3f} | {r.handovers}/{r.trials} | {steps} |")
+        text += "\n\n" + "\n".join(rows)
+    return text

@@ -37,4 +37,14 @@ def test_same_seed_same_d0_and_bad_prior_is_refused(env):
     b = initial_dataset(env, prior="random", per_action=2, walk=2, seed=5)
     pd.testing.assert_frame_equal(a, b)
     with pytest.raises(ValueError, match="prior must be"):
-        initial_dataset(env, prior="demonstrations", per_action=2, walk=2, seed=5)
+        initial_dataset(env, prior="oracle", per_action=2, walk=2, seed=5)
+
+
+def test_demonstrations_prior_labels_states_with_the_scripted_controller(env):
+    from pistam.env.scripted import scripted_action
+
+    d0 = initial_dataset(env, prior="demonstrations", per_action=3, walk=4, seed=4)
+    x = d0[list(FEATURE_NAMES)].to_numpy()
+    assert len(d0) == 3 * N_ACTIONS
+    assert [scripted_action(s) for s in x] == d0["action"].tolist()
+    assert x[:, FEATURE_NAMES.index("base_x")].max() > -0.3  # the episodes approach the ball
