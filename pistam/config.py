@@ -28,8 +28,10 @@ class Config:
     rollin_steps: int = 30
     """T, roll-in steps per roll-in; one UCT search at each (30 × H = 120 new labels per roll-in). The
     paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~31)."""
-    rollins: int = 1
-    """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number)."""
+    rollins: int = 6
+    """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number).
+    Six give 720 UCT labels per iteration; with one, D holds too few labels near the ball after N = 3
+    iterations for any classifier to imitate the search (README)."""
     horizon: int = 4
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3
@@ -71,9 +73,10 @@ class Config:
     """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification, Sec. V-A, on the
     policy's state encoding, ``pistam.policy``), "gmm-raw" (the GMM on the 36 raw features), or a
     scikit-learn classifier: "random_forest", "hist_gradient_boosting"."""
-    policy_data: str = "all"
+    policy_data: str = "searched"
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
-    there are any (D0's random labels then shape θ but no longer the policy)."""
+    there are any (D0's random labels then shape θ but no longer the policy). With "all", D0's 270 random
+    labels sit where every roll-in starts and the policy keeps choosing random actions there (README)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -152,6 +155,7 @@ class Config:
         settings = dict(
             iterations=2,
             rollin_steps=3,
+            rollins=1,
             horizon=2,
             simulations_per_legal=1,
             d0_per_action=4,

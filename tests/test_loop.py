@@ -130,7 +130,7 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
     frame = pd.DataFrame(x, columns=list(FEATURE_NAMES))
     frame["action"] = np.r_[np.zeros(30, int), np.ones(30, int)]  # D0 says 0, the searches say 1
     frame["source"] = ["d0"] * 30 + ["uct"] * 30
-    all_policy, theta_all = fit_models(frame, Config(), 1)
+    all_policy, theta_all = fit_models(frame, Config(policy_data="all"), 1)
     searched_policy, theta_searched = fit_models(frame, Config(policy_data="searched"), 1)
     assert list(all_policy.classes_) == [0, 1]
     assert list(searched_policy.classes_) == [1]
@@ -139,3 +139,27 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
     assert list(fit_models(d0_only, Config(policy_data="searched"), 0)[0].classes_) == [0]  # π0 still on D0
     with pytest.raises(ValueError, match="policy_data"):
         Config(policy_data="demonstrations")
+
+
+def test_every_rollin_searches_its_steps_and_each_search_has_its_own_seed():
+    from pistam.loop import run
+
+    config = Config.quick(rollins=2, iterations=1, record=False, algorithms=("pistam",))
+    result = run(config, "pistam", progress=False)
+    searches = result.searches[result.searches["iteration"] == 1]
+    assert list(searches["t"]) == list(range(1, 2 * config.rollin_steps + 1))
+    uct = result.dataset[result.dataset["source"] == "uct"]
+    assert set(uct["t"]) <= set(searches["t"]) and uct["t"].max() > config.rollin_steps  # the second roll-in
+
+
+@pytest.mark.parametrize("policy", ["gmm-raw", "random_forest"])
+def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
+    from pistam.loop import run
+    from pistam.policy import load
+
+    config = Config.quick(iterations=1, record=False, algorithms=("pistam",), policy=policy)
+    result = run(config, "pistam", out_dir=tmp_path, progress=False)
+    name = "policy.npz" if policy.startswith("gmm") else "policy.skops"
+    loaded = load(tmp_path / "pistam" / "iteration_01" / name)
+    x = result.dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
+    assert np.array_equal(loaded.predict(x), result.policy.predict(x))

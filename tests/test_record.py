@@ -66,7 +66,7 @@ class MaskCounter(Observer):
 
     def search_done(self, *, algorithm, iteration, t, result) -> None:
         rollout_calls = 0
-        for level in result.trace:
+        for level in result.trace if CONFIG.rollout == "random" else ():  # guided rollouts ask no legal sets
             for e, r in zip(level.expansions, level.rollouts, strict=True):
                 # a new node's own legal set serves the rollout's first step; every other step asks legal_fn
                 rollout_calls += len(r.actions) - (1 if len(r.actions) and not e.transposed else 0)
