@@ -82,6 +82,12 @@ def _reproduce(args: argparse.Namespace) -> int:
             ["algorithm", "iteration", "reward_mean", "reward_std", "success_rate", "expanded", "iteration_seconds"]
         ].to_string(index=False)
     )
+    statements = out / "heatmap_statements.parquet"
+    if statements.exists():
+        import pandas as pd
+
+        print("paper Sec. V-B heat-map statements on θ_N (cells where each holds):")
+        print(pd.read_parquet(statements).to_string(index=False, float_format="%.2f"))
     if experiment.ladder is not None:
         from pistam.ladder import format_ladder
 

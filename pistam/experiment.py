@@ -65,6 +65,12 @@ def reproduce(
     tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
     for name, frame in tables.items():
         artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+    if "pistam" in runs:
+        from pistam.env import ACTION_NAMES
+        from pistam.heatmaps import affordance_heatmaps, paper_statements
+
+        statements = pd.DataFrame(paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES))
+        artifacts.write_parquet(statements, out_dir / "heatmap_statements.parquet")
     table = None
     if ladder:
         from pistam.ladder import ladder as reference_ladder
@@ -123,6 +129,12 @@ def results_markdown(out_dir: str | Path) -> str:
             cells.append("—" if i == 0 else f"{rows.loc[(a, i)].iteration_seconds:.1f}")
         lines.append("| " + " | ".join(cells) + " |")
     text = "\n".join(lines)
+    if (out_dir / "heatmap_statements.parquet").exists():
+        statements = pd.read_parquet(out_dir / "heatmap_statements.parquet")
+        rows = ["| heat-map statement (θ_N of π-STAM) | action | cells where it holds |", "|---|---|---|"]
+        for r in statements.itertuples():
+            rows.append(f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |")
+        text += "\n\n" + "\n".join(rows)
     if (out_dir / "ladder.parquet").exists():
         ladder = pd.read_parquet(out_dir / "ladder.parquet").sort_values("reward_mean", ascending=False)
         rows = ["| controller | reward (± std) | handovers | mean steps to handover |", "|---|---|---|---|"]

@@ -30,7 +30,7 @@ from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.env import ACTION_LABELS, ACTION_NAMES, HandoverEnv, action_index
 from pistam.env.handover import START_DISTANCE, START_LATERAL
-from pistam.heatmaps import REFERENCE_START, affordance_heatmaps, reference_robot_states
+from pistam.heatmaps import REFERENCE_START, affordance_heatmaps, paper_statements, reference_robot_states
 from pistam.loop import fit_models
 from pistam.sta import HeatMap, Theta, log_affordances
 
@@ -126,7 +126,7 @@ def figure_rewards(trials: pd.DataFrame, ladder: pd.DataFrame | None = None) -> 
     (``REFERENCE_STYLES``) with its handovers, so the policies are seen against doing nothing and solving it.
     """
     stats = reward_statistics(trials)
-    fig = Figure(figsize=(7.5, 4.2), layout="constrained")
+    fig = Figure(figsize=(8.5, 4.0), layout="constrained")
     ax = fig.add_subplot()
     iterations: set[int] = set()
     for algorithm in _algorithms(stats.index.get_level_values("algorithm")):
@@ -153,7 +153,7 @@ def figure_rewards(trials: pd.DataFrame, ladder: pd.DataFrame | None = None) -> 
     ax.set_ylim(0.0, 1.0)
     ax.set_xlabel("Iteration (0: π₀ trained on D₀)")
     ax.set_ylabel("Normalised average reward")
-    ax.set_title(f"Normalised average reward over {int(n_trials.max())} trials (simulation), ± std")
+    ax.set_title(f"Normalised average reward, {int(n_trials.max())} trials (simulation), ± std", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return fig, {"rewards": ax}
@@ -303,8 +303,12 @@ def figure_heatmaps(
     attention: bool = True,
     env: HandoverEnv | None = None,
     relative: bool = False,
+    statements: Sequence[Mapping] | None = None,
 ) -> tuple[Figure, dict[str, Axes]]:
     """Spatial affordance of ``actions`` over robot base positions (paper Fig. heat-maps: B-F, H-R, H-U).
+
+    ``statements`` (``pistam.heatmaps.paper_statements``), when given, are printed under the maps: the
+    fraction of cells where each of the paper's three statements holds.
 
     Maps from ``affordance_heatmaps(theta)``: 5 cm cells, base position relative to the ball (at (0, 0),
     marked ●), the rest of the state that of the reference robot (centre of Δ, facing the ball, ``attention``).
@@ -366,6 +370,9 @@ def figure_heatmaps(
     attention_word = "eye contact" if attention else "no eye contact"
     what = "relative to the most afforded action in each cell (white line: Eq. 2's ½)" if relative else "density"
     fig.suptitle(f"Spatial affordances over base positions, 5 cm cells: {what} ({attention_word}; dashed: Δ)")
+    if statements:
+        text = "   ".join(f"{r['statement'].replace('_', ' ')}: {r['holds']}/{r['cells']} cells" for r in statements)
+        fig.supxlabel(f"Paper Sec. V-B statements (Eq. 2's λ): {text}", fontsize=8)
     return fig, axes
 
 
@@ -475,7 +482,12 @@ def write_figures(
             "expanded": figure_expanded(tables["searches"]),
             "time": figure_time(tables["iterations"]),
             "heatmaps": figure_heatmaps(theta, env=env),
-            "heatmaps_relative": figure_heatmaps(theta, env=env, relative=True),
+            "heatmaps_relative": figure_heatmaps(
+                theta,
+                env=env,
+                relative=True,
+                statements=paper_statements(affordance_heatmaps(theta, env=env), ACTION_NAMES),
+            ),
             "social_rule": figure_social_rule(eye_contact_theta(config), env=env),
         }
     finally:
