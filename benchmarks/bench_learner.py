@@ -93,7 +93,7 @@ def main() -> None:
     for name in args.classifiers.split(","):
         rows += dagger(name, config, demos=args.demos, rounds=args.rounds, rollins=args.rollins, steps=args.steps)
     table = pd.DataFrame(rows)
-    print(table.to_string(index=False))
+    print(table.to_string(index=False, float_format="%.3f"))
     if args.out:
         table.to_parquet(args.out, index=False)
     final = table[table["round"] == table["round"].max()].set_index("classifier")
@@ -101,8 +101,8 @@ def main() -> None:
     gmm = final.loc["gmm"] if "gmm" in final.index else final.iloc[0]
     top = final.loc[best]
     print(
-        f"gmm_reward: {gmm.reward:.3f} handovers: {gmm.handovers}/{config.trials} pairs: {gmm.pairs} | "
-        f"best: {best} reward: {top.reward:.3f} handovers: {top.handovers}/{config.trials}"
+        f"gmm_reward: {gmm.reward:.3f} handovers: {int(gmm.handovers)}/{config.trials} pairs: {int(gmm.pairs)} | "
+        f"best: {best} reward: {top.reward:.3f} handovers: {int(top.handovers)}/{config.trials}"
     )
 
 
