@@ -254,27 +254,28 @@ class _Level:
         return child, x, rew, dn, transposed
 
     def rollout(self, node_id, x, rew, dn, transposed):
-        """Actions from the simulator's state to the depth limit; returns the final reward.
+        """Actions from the simulator's state to the depth limit; returns the reward of every step.
 
         Uniformly random legal actions (the paper's rollout), or ``rollout_fn(x)`` at each state when
-        given (e.g. the null action, or the previous policy). For random rollouts the first step uses the
-        node's own legal set when the simulator is exactly at that node (a new node); otherwise
-        ``legal_fn`` is asked. Returns the reward of every rollout step.
+        given (e.g. the null action, or the previous policy; no legal sets are asked for then). For
+        random rollouts the first step uses the node's own legal set when the simulator is exactly at
+        that node (a new node); otherwise ``legal_fn`` is asked.
         """
-        if self.rollout_fn is not None:
-            return self._guided_rollout(node_id, x, rew, dn)
         record = self.record
         rewards: list[float] = []
         path_x, path_a, path_m = ([x.copy()] if record else None), [], []
         depth = self.nodes[node_id].depth
         legal = None if transposed else self.nodes[node_id].legal
         while not dn and depth < self.depth_limit:
-            if legal is None:
-                legal = self.legal_at(x)
-            idx = np.flatnonzero(legal.mask)
-            if idx.size == 0:
-                break
-            a = _pick(self.rng, idx)
+            if self.rollout_fn is not None:
+                a, mask = int(self.rollout_fn(x)), None
+            else:
+                if legal is None:
+                    legal = self.legal_at(x)
+                idx = np.flatnonzero(legal.mask)
+                if idx.size == 0:
+                    break
+                a, mask = _pick(self.rng, idx), legal.mask
             x, rew, dn = self.sim.step(a)
             rew, dn = float(rew), bool(dn)
             rewards.append(rew)
@@ -283,33 +284,12 @@ class _Level:
             if record:
                 path_x.append(np.array(x, dtype=np.float64))
                 path_a.append(a)
-                path_m.append(legal.mask.copy())
+                path_m.append(np.ones(self.n_actions, dtype=bool) if mask is None else mask.copy())
             legal = None
         if record:
             masks = np.asarray(path_m, dtype=bool).reshape(len(path_a), self.n_actions)
             actions = np.asarray(path_a, dtype=np.int64)
             self.rec_roll.append(Rollout(node_id, np.stack(path_x), actions, masks, rew))
-        return rewards
-
-    def _guided_rollout(self, node_id, x, rew, dn):
-        """A rollout that follows ``rollout_fn`` (no legal sets are asked for)."""
-        record = self.record
-        rewards: list[float] = []
-        path_x, path_a = ([x.copy()] if record else None), []
-        depth = self.nodes[node_id].depth
-        while not dn and depth < self.depth_limit:
-            a = int(self.rollout_fn(x))
-            x, rew, dn = self.sim.step(a)
-            rew, dn = float(rew), bool(dn)
-            rewards.append(rew)
-            self.counters.rollout_steps += 1
-            depth += 1
-            if record:
-                path_x.append(np.array(x, dtype=np.float64))
-                path_a.append(a)
-        if record:
-            masks = np.ones((len(path_a), self.n_actions), dtype=bool)
-            self.rec_roll.append(Rollout(node_id, np.stack(path_x), np.asarray(path_a, dtype=np.int64), masks, rew))
         return rewards
 
     def backup(self, path, rewards, root_reward):
