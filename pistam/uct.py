@@ -343,7 +343,8 @@ class _Level:
         """This level's LevelTrace, after its search and real step."""
         root = self.nodes[0]
         values = np.full(self.n_actions, np.nan)
-        values[root_idx] = (root.w / root.n if self.value_rule == "average" else root.best)[root_idx]
+        v = root.w[root_idx] / root.n[root_idx] if self.value_rule == "average" else root.best[root_idx]
+        values[root_idx] = v
         return LevelTrace(
             level=level,
             depth_limit=self.depth_limit,
