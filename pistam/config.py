@@ -89,7 +89,12 @@ class Config:
     (``pistam.sta``). On the raw features the bits and clipped image coordinates make every density a
     near-delta (log f − log λ down to −15 000 nats), so the affordance-legal set is one action."""
     k_max: int = 3
-    """Largest number of Gaussian components per action (chosen by BIC), for θ and for the policy."""
+    """Largest number of Gaussian components per action (chosen by BIC) of θ."""
+    policy_k_max: int = 6
+    """Largest number of Gaussian components per class (chosen by BIC) of the GMM policy. Measured with
+    benchmarks/bench_learner.py (scripted-teacher DAgger, ~2 350 pairs): 6 gives 0.759 and 6/10 handovers,
+    3 gives 0.704 and 3/10 (the teacher's rule is a cascade of thresholds; one Gaussian per class cuts it
+    badly, a few per class less so)."""
     reg_covar: float = 1e-2
     """Covariance regularisation of every Gaussian, in standardised feature units."""
     max_steps: int = 100
@@ -118,6 +123,7 @@ class Config:
             "trials",
             "trial_steps",
             "k_max",
+            "policy_k_max",
             "max_steps",
         ):
             value = getattr(self, name)

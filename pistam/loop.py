@@ -74,7 +74,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     if config.policy_data == "searched" and "source" in dataset.columns and (dataset["source"] == "uct").any():
         rows = (dataset["source"] == "uct").to_numpy()
     policy = make_policy(
-        config.policy, k_max=config.k_max, reg_covar=config.reg_covar, random_state=_seed(config.seed, iteration, 1)
+        config.policy,
+        k_max=config.policy_k_max,
+        reg_covar=config.reg_covar,
+        random_state=_seed(config.seed, iteration, 1),
     ).fit(x[rows], y[rows])
     theta = fit_theta(
         x,
