@@ -92,6 +92,38 @@ plt.xlabel("step")
 plt.show()
 
 # %% [markdown]
+# ## The partner presents the ball
+# Once the robot stands within 35 cm of the ball's home and the human looks at it, the hand brings the ball
+# up to 10 cm towards the robot's nearer hand, at the same height (`Presentation`); it goes back when the human
+# looks away. Without it (`Presentation(reach=0)`) the ball is within arm's reach only from 14–16 cm with the
+# shoulder lined up; with it, from 20–25 cm. Each step's `info` carries the reward's terms too.
+
+# %%
+from pistam.env import AttentionProcess, Presentation, action_index
+
+rows = []
+for reach in (0.10, 0.0):
+    partner = HandoverEnv(attention=AttentionProcess(0.0, 1.0), presentation=Presentation(reach=reach))
+    partner.reset(seed=SEED, options={"distance": 0.25, "lateral": 0.0, "heading": 0.0, "attention": True})
+    for step in range(1, 9):
+        obs_p, reward, *_, step_info = partner.step(action_index("B-N"))
+        rows.append(
+            {
+                "reach (m)": reach,
+                "step": step,
+                "presented": step_info["presented"],
+                "ball ahead of the base (m)": obs_p[FEATURE_NAMES.index("ball_x")],
+                "ball above the top camera (m)": obs_p[FEATURE_NAMES.index("ball_z")]
+                - obs_p[FEATURE_NAMES.index("head_z")],
+                "R": reward,
+                "distance term": step_info["reward_distance"],
+                "centring term": step_info["reward_centring"],
+            }
+        )
+    partner.close()
+pd.DataFrame(rows).round(3)
+
+# %% [markdown]
 # ## A scripted handover, recorded
 # A hand-written controller (approach, centre the head, reach, close the hand while the human looks) — not
 # π-STAM, just a reference that the 27 actions suffice. Every step goes into a Rerun recording: the 3D scene,
