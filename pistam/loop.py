@@ -2,16 +2,19 @@
 
     Train π0 and θ0 on D0; D ← D0
     for i = 1..N:
+      for each of the ``rollins`` roll-ins:                   (Algorithm 1: one)
         s0 ~ Δ
         for t = 1..T:
             s_t ← step(π̃_{i-1}(s_{t-1}))                      roll-in
             D_new ← UCT(A, s_t), legal actions from θ_{i-1}   (Eq. 1, Eq. 2; baseline: every action legal)
             D ← aggregate(D, D_new, ρ)                        (near-duplicate states replaced)
-        train π_i and θ_i on D                                (Eq. 3)
+      train π_i and θ_i on D                                  (Eq. 3; π_i on the searched pairs by default)
 
 π̃_{i-1} samples its action from the classifier's class posterior; evaluation uses the greedy π_i. (The GMM
 posteriors over 36 features are nearly one-hot, so in practice the roll-in is close to greedy.) The searches of
-iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of Eq. 2.
+iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of Eq. 2; t counts
+on across an iteration's roll-ins. How UCT rolls out, backs up and values its edges, and which classifier π is,
+are ``Config`` fields (``rollout``, ``backup``, ``value``, ``policy``), each with its paper-literal setting.
 """
 
 from __future__ import annotations
