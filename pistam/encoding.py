@@ -93,3 +93,30 @@ class HandoverEncoding(TransformerMixin, BaseEstimator):
 
     def get_feature_names_out(self, input_features=None):
         return np.asarray(ENCODED_NAMES, dtype=object)
+
+
+def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Raw states ``(n, 36)`` → (continuous ``(n, 17)`` floats, bits ``(n, 3)`` 0/1 ints) of ``encode``."""
+    z = encode(x)
+    columns = np.asarray(BIT_COLUMNS)
+    return np.delete(z, columns, axis=1), (z[:, columns] > 0.5).astype(np.int64)
+
+
+def bernoulli_log_p(bits: np.ndarray, labels: np.ndarray, n_classes: int, *, smoothing: float) -> np.ndarray:
+    """``(C, B, 2)`` log probability of each bit being 0 / 1 per class, with additive ``smoothing``.
+
+    ``bits (n, B)`` 0/1 ints, ``labels (n,)`` ints in ``[0, C)``: ``p(b_j = 1 | c) = (ones + α) / (n_c + 2α)``.
+    """
+    ones = np.zeros((n_classes, bits.shape[1]))
+    np.add.at(ones, labels, bits)
+    counts = np.bincount(labels, minlength=n_classes)[:, None]
+    p_one = (ones + smoothing) / (counts + 2.0 * smoothing)
+    return np.log(np.stack([1.0 - p_one, p_one], axis=-1))
+
+
+def bernoulli_log_likelihood(log_p: np.ndarray, bits: np.ndarray) -> np.ndarray:
+    """``(n, C)`` summed log Bernoulli factors of ``bits (n, B)`` under ``log_p (C, B, 2)``."""
+    out = np.zeros((len(bits), log_p.shape[0]))
+    for j in range(bits.shape[1]):
+        out += log_p[:, j, :].T[bits[:, j]]
+    return out

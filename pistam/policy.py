@@ -24,7 +24,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from pistam.artifacts import atomic_path, save_npz_atomic
-from pistam.encoding import BIT_COLUMNS, HandoverEncoding, encode
+from pistam.encoding import HandoverEncoding, bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.env.features import N_FEATURES
 from pistam.mixture import fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 
@@ -88,9 +88,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         """(continuous (n, D'), bits (n, B) as 0/1 ints) of raw inputs."""
         if self.encoding is None:
             return X, np.zeros((len(X), 0), dtype=np.int64)
-        z = encode(X)
-        bits = np.asarray(BIT_COLUMNS)
-        return np.delete(z, bits, axis=1), (z[:, bits] > 0.5).astype(np.int64)
+        return split(X)
 
     def fit(self, X, y):
         """Fit the class-conditional mixtures by maximum likelihood on ``X (n, D)``, ``y (n,)``."""
@@ -111,12 +109,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
             raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
         self.classes_, labels = np.unique(y, return_inverse=True)
         cont, bits = self._split(X)
-        ones = np.stack([bits[labels == j].sum(axis=0) for j in range(len(self.classes_))]).reshape(
-            len(self.classes_), bits.shape[1]
-        )
-        counts = np.bincount(labels, minlength=len(self.classes_))[:, None]
-        p_one = (ones + 1.0) / (counts + 2.0)  # Laplace smoothing
-        self.bit_log_p_ = np.log(np.stack([1.0 - p_one, p_one], axis=-1))
+        self.bit_log_p_ = bernoulli_log_p(bits, labels, len(self.classes_), smoothing=1.0)  # Laplace
         self.shift_, self.scale_ = standardisation(cont)
         mix = fit_mixtures(
             (cont - self.shift_) / self.scale_,
@@ -140,9 +133,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         cont, bits = self._split(X)
         prepared = prepare_mixtures(self.weights_, self.means_, self.precisions_cholesky_)
         jll = self.class_log_prior_ + mixture_log_density((cont - self.shift_) / self.scale_, prepared)
-        for j in range(bits.shape[1]):
-            jll = jll + self.bit_log_p_[:, j, :].T[bits[:, j]]
-        return jll
+        return jll + bernoulli_log_likelihood(self.bit_log_p_, bits)
 
     def predict_log_proba(self, X) -> np.ndarray:
         """Log posterior class probabilities, ``(n, C)`` in the order of ``classes_``."""

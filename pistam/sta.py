@@ -33,6 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from pistam.artifacts import save_npz_atomic
+from pistam.encoding import bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.mixture import _Prepared, fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 
 REASON_NONE = 0
@@ -202,11 +203,7 @@ def fit_theta(
     continuous, bits = _split(states, encoding)
     bit_log_p = None
     if encoding:
-        labels = actions.astype(np.int64)
-        ones = np.stack([bits[labels == j].sum(axis=0) for j in range(a)])
-        counts = np.bincount(labels, minlength=a)[:, None]
-        p_one = (ones + bit_smoothing) / (counts + 2.0 * bit_smoothing)  # additive smoothing
-        bit_log_p = np.log(np.stack([1.0 - p_one, p_one], axis=-1))
+        bit_log_p = bernoulli_log_p(bits, actions.astype(np.int64), a, smoothing=bit_smoothing)
     shift, scale = standardisation(continuous)
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
     mix = fit_mixtures((continuous - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
@@ -217,11 +214,7 @@ def _split(states: np.ndarray, encoding: str) -> tuple[np.ndarray, np.ndarray]:
     """(continuous (n, D'), bits (n, B) 0/1 ints) of raw states under ``encoding``."""
     if not encoding:
         return states, np.zeros((len(states), 0), dtype=np.int64)
-    from pistam.encoding import BIT_COLUMNS, encode
-
-    z = encode(states)
-    columns = np.asarray(BIT_COLUMNS)
-    return np.delete(z, columns, axis=1), (z[:, columns] > 0.5).astype(np.int64)
+    return split(states)
 
 
 def log_affordances(theta: Theta, states) -> np.ndarray:
@@ -241,8 +234,7 @@ def log_affordances(theta: Theta, states) -> np.ndarray:
         raise ValueError("states contain NaN or inf; affordances are undefined there")
     continuous, bits = _split(z, theta.encoding)
     out = mixture_log_density((continuous - theta.shift) / theta.scale, theta._prepared)
-    for j in range(bits.shape[1]):
-        out = out + theta.bit_log_p[:, j, :].T[bits[:, j]]
+    out = out + bernoulli_log_likelihood(theta.bit_log_p, bits)
     return out[0] if single else out
 
 
