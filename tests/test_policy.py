@@ -166,3 +166,17 @@ def test_k_max_must_be_a_sane_int(k_max):
     X, y = _separable(0, n=30)
     with pytest.raises(ValueError, match="k_max must be an int"):
         GMMPolicy(k_max=k_max).fit(X, y)
+
+
+def test_bernoulli_factors_count_with_additive_smoothing():
+    from pistam.encoding import bernoulli_log_likelihood, bernoulli_log_p
+
+    bits = np.array([[1, 0], [1, 1], [0, 0], [1, 0]])
+    labels = np.array([0, 0, 1, 1])
+    log_p = bernoulli_log_p(bits, labels, 3, smoothing=0.5)
+    p = np.exp(log_p)
+    np.testing.assert_allclose(p[0, :, 1], [(2 + 0.5) / 3, (1 + 0.5) / 3])  # class 0: two ones, then one
+    np.testing.assert_allclose(p[1, :, 1], [(1 + 0.5) / 3, 0.5 / 3])
+    np.testing.assert_allclose(p[2, :, 1], [0.5, 0.5])  # an unseen class: no information
+    ll = bernoulli_log_likelihood(log_p, bits[:1])
+    np.testing.assert_allclose(ll[0], log_p[:, 0, 1] + log_p[:, 1, 0])
