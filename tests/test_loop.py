@@ -163,3 +163,31 @@ def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
     loaded = load(tmp_path / "pistam" / "iteration_01" / name)
     x = result.dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     assert np.array_equal(loaded.predict(x), result.policy.predict(x))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("rollout", "greedy", "rollout must be one of"),
+        ("backup", "max", "backup must be one of"),
+        ("value", "median", "value must be one of"),
+        ("policy", "svm", "policy must be one of"),
+        ("theta_encoding", "pca", "theta_encoding must be one of"),
+        ("rollins", 0, "rollins must be an int >= 1"),
+        ("rollins", True, "rollins must be an int >= 1"),
+        ("policy_k_max", 0, "policy_k_max must be an int >= 1"),
+        ("present_reach", 0.5, "present_reach must be in"),
+        ("prior", "oracle", "prior must be one of"),
+    ],
+)
+def test_new_settings_are_validated(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        Config(**{field: value})
+
+
+def test_paper_literal_settings_are_all_still_accepted():
+    paper = Config(
+        rollout="random", backup="final", value="average", policy="gmm-raw", theta_encoding="raw",
+        policy_data="all", rollins=1, present_reach=0.0,
+    )  # fmt: skip
+    assert Config.from_json(paper.to_json()) == paper
