@@ -340,3 +340,19 @@ def test_guided_rollouts_follow_the_rollout_policy():
     assert len(steps) == result.rollout_steps > 0 and np.all(steps == 4)
     with pytest.raises(ValueError, match="backup must be one of"):
         search(sim, all_legal, search_rng(0, 1, 1), horizon=1, scale=SCALE, rho=0.5, backup="max")
+
+
+def test_best_value_is_the_best_window_through_the_edge():
+    """Goal one step away, H = 2: the best window through +x ends on the goal (R = 1); averaging mixes in
+    the other second steps tried below +x."""
+    values = {}
+    for value in ("best", "average"):
+        result = search(
+            GridWalk(goal=(1, 0)), all_legal, search_rng(0, 1, 1), horizon=2, exploration=0.3,
+            simulations_per_legal=4, scale=SCALE, rho=0.5, final_exploration=0.0, value=value,
+        )  # fmt: skip
+        values[value] = (int(result.actions[0]), float(result.values[0]))
+    assert values["best"] == (1, 1.0)
+    assert values["average"][1] < 1.0
+    with pytest.raises(ValueError, match="value must be one of"):
+        search(GridWalk(), all_legal, search_rng(0, 1, 1), horizon=1, scale=SCALE, rho=0.5, value="max")
