@@ -49,6 +49,8 @@ def _config(args: argparse.Namespace):
         changes["record"] = False
     if getattr(args, "prior", None):
         changes["prior"] = args.prior
+    if getattr(args, "policy", None):
+        changes["policy"] = args.policy
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -131,6 +133,8 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from pistam.config import POLICIES
+
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     for name, helptext in (
@@ -144,6 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--out", help="run folder (default data/runs/<name>)")
         p.add_argument("--recordings", help="folder for the .rrd files (default recordings/<name>)")
         p.add_argument("--prior", choices=("random", "eye_contact", "demonstrations"), help="the D0 prior")
+        p.add_argument("--policy", choices=POLICIES, help="the classifier π (default: the config's, gmm)")
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
