@@ -191,3 +191,10 @@ def test_paper_literal_settings_are_all_still_accepted():
         policy_data="all", rollins=1, present_reach=0.0,
     )  # fmt: skip
     assert Config.from_json(paper.to_json()) == paper
+
+
+def test_cli_policy_flag_picks_the_classifier(tmp_path):
+    out = _quick(tmp_path, "rf", "--policy", "random_forest", "--no-ladder")
+    assert json.loads((out / "config.json").read_text())["policy"] == "random_forest"
+    assert (out / "pistam" / "iteration_02" / "policy.skops").exists()
+    assert not (out / "pistam" / "iteration_02" / "policy.npz").exists()
