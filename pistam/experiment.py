@@ -65,12 +65,13 @@ def reproduce(
     tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
     for name, frame in tables.items():
         artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+    statement_rows = None
     if "pistam" in runs:
         from pistam.env import ACTION_NAMES
         from pistam.heatmaps import affordance_heatmaps, paper_statements
 
-        statements = pd.DataFrame(paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES))
-        artifacts.write_parquet(statements, out_dir / "heatmap_statements.parquet")
+        statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
+        artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
     table = None
     if ladder:
         from pistam.ladder import ladder as reference_ladder
@@ -81,7 +82,9 @@ def reproduce(
     if figures:
         from pistam.figures import write_figures
 
-        written = write_figures(out_dir, tables=tables, runs=runs, config=config, ladder=table)
+        written = write_figures(
+            out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
+        )
     return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table)
 
 

@@ -461,6 +461,7 @@ def write_figures(
     runs: Mapping[str, object],
     config: Config,
     ladder: pd.DataFrame | None = None,
+    statements: Sequence[Mapping] | None = None,
     dpi: int = 150,
 ) -> dict[str, Path]:
     """The five paper figures as ``out_dir/figures/<name>.png`` (names ``FIGURES``); returns name → path.
@@ -470,6 +471,8 @@ def write_figures(
     ``tables``: the trials, searches and iterations tables; ``runs``: algorithm → ``RunResult`` (the
     heat-maps use the θ after the last iteration of ``runs["pistam"]``, else of the first run given);
     ``config``: the run's configuration (the eye-contact θ0 of the social-rule figure is fitted from it).
+    ``ladder`` adds the references to the rewards figure; ``statements`` (``paper_statements`` of that θ,
+    computed here when not given) go under the relative heat-maps.
     """
     if not runs:
         raise ValueError("runs is empty; write_figures needs at least one RunResult for the heat-maps")
@@ -486,7 +489,7 @@ def write_figures(
                 theta,
                 env=env,
                 relative=True,
-                statements=paper_statements(affordance_heatmaps(theta, env=env), ACTION_NAMES),
+                statements=statements or paper_statements(affordance_heatmaps(theta, env=env), ACTION_NAMES),
             ),
             "social_rule": figure_social_rule(eye_contact_theta(config), env=env),
         }
