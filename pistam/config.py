@@ -10,6 +10,9 @@ from typing import Any
 
 PRIORS = ("random", "eye_contact", "demonstrations")
 ROLLOUTS = ("random", "null", "policy")
+BACKUPS = ("final", "mean")
+VALUES = ("average", "best")
+THETA_ENCODINGS = ("raw", "handover")
 POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 
 
@@ -139,9 +142,9 @@ class Config:
         need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
         need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
         need(self.rollout in ROLLOUTS, "rollout", f"one of {ROLLOUTS}")
-        need(self.backup in ("final", "mean"), "backup", 'one of ("final", "mean")')
-        need(self.value in ("average", "best"), "value", 'one of ("average", "best")')
-        need(self.theta_encoding in ("raw", "handover"), "theta_encoding", 'one of ("raw", "handover")')
+        need(self.backup in BACKUPS, "backup", f"one of {BACKUPS}")
+        need(self.value in VALUES, "value", f"one of {VALUES}")
+        need(self.theta_encoding in THETA_ENCODINGS, "theta_encoding", f"one of {THETA_ENCODINGS}")
         need(self.policy in POLICIES, "policy", f"one of {POLICIES}")
         need(
             isinstance(self.rollins, int) and not isinstance(self.rollins, bool) and self.rollins >= 1,

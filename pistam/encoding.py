@@ -95,8 +95,12 @@ class HandoverEncoding(TransformerMixin, BaseEstimator):
         return np.asarray(ENCODED_NAMES, dtype=object)
 
 
-def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Raw states ``(n, 36)`` → (continuous ``(n, 17)`` floats, bits ``(n, 3)`` 0/1 ints) of ``encode``."""
+def split(x: np.ndarray, encoding: str | None = "handover") -> tuple[np.ndarray, np.ndarray]:
+    """Raw states ``(n, 36)`` → (continuous ``(n, 17)`` floats, bits ``(n, 3)`` 0/1 ints) of ``encode``.
+
+    Without an ``encoding`` (None or "") the states are returned as they are, with no bits."""
+    if not encoding:
+        return x, np.zeros((len(x), 0), dtype=np.int64)
     z = encode(x)
     columns = np.asarray(BIT_COLUMNS)
     return np.delete(z, columns, axis=1), (z[:, columns] > 0.5).astype(np.int64)

@@ -19,7 +19,7 @@ handovers, trials, steps_to_handover (mean steps of the completed trials; NaN wi
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -66,7 +66,7 @@ def _controller(name: str, config: Config, env, trial: int, *, theta: Theta | No
         if algorithm == "pistam" and theta is None:
             raise ValueError("the uct_theta controller needs a θ (a run folder with theta.npz)")
         sim, step = HandoverSimulator(env), iter(range(1, 1 << 30))
-        policy = None if policy_path is None else load(policy_path)
+        policy = None if policy_path is None else _load_policy(policy_path)
 
         def act(features: np.ndarray) -> int:
             result = search_state(
@@ -76,14 +76,41 @@ def _controller(name: str, config: Config, env, trial: int, *, theta: Theta | No
 
         return act
     if name == "pi":
-        return greedy(load(policy_path))
+        return greedy(_load_policy(policy_path))
     raise ValueError(f"unknown controller {name!r}; one of {(*REFERENCES, 'pi')}")
+
+
+def _stamp(path: Path) -> tuple[Path, int, int]:
+    """The file and its modification time and size, so a file rewritten in place is read again."""
+    info = os.stat(path)
+    return path, info.st_mtime_ns, info.st_size
+
+
+@lru_cache(maxsize=16)
+def _load_policy_at(stamp: tuple[Path, int, int]):
+    return load(stamp[0])
+
+
+@lru_cache(maxsize=16)
+def _load_theta_at(stamp: tuple[Path, int, int]) -> Theta:
+    return Theta.load(stamp[0])
+
+
+def _load_policy(path: Path):
+    """A saved π, read once per process and file version (a controller's trials share it; ``predict``
+    changes nothing)."""
+    return _load_policy_at(_stamp(path))
+
+
+def _load_theta(path: Path) -> Theta:
+    """A saved θ, read once per process and file version (θ is frozen)."""
+    return _load_theta_at(_stamp(path))
 
 
 def _trial(name: str, config: Config, trial: int, theta_path: Path | None, policy_path: Path | None) -> Trial:
     env = config.make_env()
     try:
-        theta = Theta.load(theta_path) if theta_path is not None else None
+        theta = _load_theta(theta_path) if theta_path is not None else None
         act = _controller(name, config, env, trial, theta=theta, policy_path=policy_path)
         return run_trial(env, act, seed=config.trial_seed + trial, steps=config.trial_steps)
     finally:
@@ -121,7 +148,6 @@ def ladder(
     *,
     references: tuple[str, ...] = REFERENCES,
     workers: int | None = None,
-    progress: Callable[[str], None] | None = None,
 ) -> pd.DataFrame:
     """The reference controllers and every saved π_i of ``run_dir``, on ``config``'s trials.
 
@@ -155,8 +181,6 @@ def ladder(
     for j, job in enumerate(jobs):
         trials = results[j * config.trials : (j + 1) * config.trials]
         rows.append(_row(job[0], job[1], job[2], trials))
-        if progress is not None:
-            progress(f"{job[0]} {job[1]} {job[2] if job[2] >= 0 else ''}".strip())
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 

@@ -24,6 +24,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from pistam.artifacts import atomic_path, save_npz_atomic
+from pistam.config import POLICIES
 from pistam.encoding import HandoverEncoding, bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.env.features import N_FEATURES
 from pistam.mixture import fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
@@ -84,12 +85,6 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         self.encoding = encoding
         self.random_state = random_state
 
-    def _split(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """(continuous (n, D'), bits (n, B) as 0/1 ints) of raw inputs."""
-        if self.encoding is None:
-            return X, np.zeros((len(X), 0), dtype=np.int64)
-        return split(X)
-
     def fit(self, X, y):
         """Fit the class-conditional mixtures by maximum likelihood on ``X (n, D)``, ``y (n,)``."""
         X, y = validate_data(self, X, y, dtype=np.float64)
@@ -108,7 +103,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         if self.encoding not in ENCODINGS:
             raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
         self.classes_, labels = np.unique(y, return_inverse=True)
-        cont, bits = self._split(X)
+        cont, bits = split(X, self.encoding)
         self.bit_log_p_ = bernoulli_log_p(bits, labels, len(self.classes_), smoothing=1.0)  # Laplace
         self.shift_, self.scale_ = standardisation(cont)
         mix = fit_mixtures(
@@ -130,7 +125,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         """``log prior + log p(x | y)``, ``(n, C)``."""
         check_is_fitted(self)
         X = validate_data(self, X, dtype=np.float64, reset=False)
-        cont, bits = self._split(X)
+        cont, bits = split(X, self.encoding)
         prepared = prepare_mixtures(self.weights_, self.means_, self.precisions_cholesky_)
         jll = self.class_log_prior_ + mixture_log_density((cont - self.shift_) / self.scale_, prepared)
         return jll + bernoulli_log_likelihood(self.bit_log_p_, bits)
@@ -195,7 +190,7 @@ def _generator(random_state) -> np.random.Generator:
     return np.random.default_rng(random_state)
 
 
-CLASSIFIERS = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
+CLASSIFIERS = POLICIES
 """The classifiers ``make_policy`` builds: the GMM on the encoded state, the GMM on the raw state, and two
 scikit-learn ensembles behind the same encoding."""
 

@@ -200,7 +200,7 @@ def fit_theta(
         )
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {ENCODINGS}, got {encoding!r}")
-    continuous, bits = _split(states, encoding)
+    continuous, bits = split(states, encoding)
     bit_log_p = None
     if encoding:
         bit_log_p = bernoulli_log_p(bits, actions.astype(np.int64), a, smoothing=bit_smoothing)
@@ -208,13 +208,6 @@ def fit_theta(
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
     mix = fit_mixtures((continuous - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
     return Theta(*mix, shift, scale, tuple(action_names), tuple(feature_names), encoding, bit_log_p)
-
-
-def _split(states: np.ndarray, encoding: str) -> tuple[np.ndarray, np.ndarray]:
-    """(continuous (n, D'), bits (n, B) 0/1 ints) of raw states under ``encoding``."""
-    if not encoding:
-        return states, np.zeros((len(states), 0), dtype=np.int64)
-    return split(states)
 
 
 def log_affordances(theta: Theta, states) -> np.ndarray:
@@ -232,7 +225,7 @@ def log_affordances(theta: Theta, states) -> np.ndarray:
         raise ValueError(f"states must have shape ({d},) or (n, {d}) to match theta, got {s.shape}")
     if not np.isfinite(z).all():
         raise ValueError("states contain NaN or inf; affordances are undefined there")
-    continuous, bits = _split(z, theta.encoding)
+    continuous, bits = split(z, theta.encoding)
     out = mixture_log_density((continuous - theta.shift) / theta.scale, theta._prepared)
     out = out + bernoulli_log_likelihood(theta.bit_log_p, bits)
     return out[0] if single else out
