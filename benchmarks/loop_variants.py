@@ -40,12 +40,16 @@ VARIANTS: dict[str, dict] = {
     "one-rollin": dict(rollins=1),
     "random_forest": dict(policy="random_forest"),
     "hist_gradient_boosting": dict(policy="hist_gradient_boosting"),
+    "theta-searched": dict(theta_data="searched"),
+    "theta-searched-rf": dict(theta_data="searched", policy="random_forest"),
+    "demonstrations": dict(prior="demonstrations"),
+    "demonstrations-rf": dict(prior="demonstrations", policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 
 
-def run_variant(name: str, overrides: dict, out: Path) -> pd.DataFrame:
-    config = Config(record=False).replace(**overrides)
+def run_variant(name: str, overrides: dict, out: Path, algorithms: tuple[str, ...]) -> pd.DataFrame:
+    config = Config(record=False, algorithms=algorithms).replace(**overrides)
     experiment = reproduce(config, out / name, figures=False, progress=False, ladder=False)
     return experiment.tables["iterations"].assign(variant=name)
 
@@ -55,13 +59,15 @@ def main() -> None:
     parser.add_argument("--variants", default="default,paper", help=f"comma-separated, from {list(VARIANTS)}")
     parser.add_argument("--set", help="one more variant 'custom': comma-separated field=JSON value pairs")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--algorithms", default="pistam,baseline", help="comma-separated: pistam and/or baseline")
     parser.add_argument("--out", default="data/runs/variants")
     args = parser.parse_args()
     chosen = {name: VARIANTS[name] for name in args.variants.split(",") if name}
     if args.set:
         chosen["custom"] = {k: json.loads(v) for k, v in (pair.split("=", 1) for pair in args.set.split(","))}
     out = Path(args.out)
-    frames = Parallel(n_jobs=args.workers)(delayed(run_variant)(n, o, out) for n, o in chosen.items())
+    algorithms = tuple(args.algorithms.split(","))
+    frames = Parallel(n_jobs=args.workers)(delayed(run_variant)(n, o, out, algorithms) for n, o in chosen.items())
     table = pd.concat(frames, ignore_index=True)
     out.mkdir(parents=True, exist_ok=True)
     table.to_parquet(out / "variants.parquet", index=False)

@@ -23,12 +23,16 @@ import pandas as pd
 
 from pistam.similarity import near_any, validate_rho, validate_scale
 
-__all__ = ["ACTION_COLUMN", "aggregate", "deduplicate", "pairs_to_frame"]
+__all__ = ["ACTION_COLUMN", "aggregate", "check_dataset", "deduplicate", "pairs_to_frame"]
 
 ACTION_COLUMN = "action"
 
 
-def _check_columns(frame: pd.DataFrame, feature_names: Sequence[str], what: str) -> None:
+def check_dataset(
+    frame: pd.DataFrame, feature_names: Sequence[str], what: str = "dataset", *, n_actions: int | None = None
+) -> None:
+    """Raise one error naming the problem unless ``frame`` is a dataset: a DataFrame with a finite float column
+    per state feature and an integer ``action`` column (in ``[0, n_actions)`` when ``n_actions`` is given)."""
     if not isinstance(frame, pd.DataFrame):
         raise TypeError(f"{what} must be a pandas DataFrame, got {type(frame).__name__}")
     missing = [c for c in (*feature_names, ACTION_COLUMN) if c not in frame.columns]
@@ -37,6 +41,19 @@ def _check_columns(frame: pd.DataFrame, feature_names: Sequence[str], what: str)
             f"{what} lacks columns {missing}; a dataset needs one column per state "
             f"feature (feature_names) and an int column '{ACTION_COLUMN}' "
             "(build one with pairs_to_frame)"
+        )
+    for name in feature_names:
+        column = frame[name]
+        if not pd.api.types.is_numeric_dtype(column) or pd.api.types.is_bool_dtype(column):
+            raise ValueError(f"{what} column {name!r} must hold numbers, got dtype {column.dtype}")
+        if not np.isfinite(column.to_numpy(dtype=np.float64)).all():
+            raise ValueError(f"{what} column {name!r} holds NaN or inf")
+    labels = frame[ACTION_COLUMN]
+    if not pd.api.types.is_integer_dtype(labels) or pd.api.types.is_bool_dtype(labels):
+        raise ValueError(f"{what} column {ACTION_COLUMN!r} must hold integer action indices, got dtype {labels.dtype}")
+    if n_actions is not None and len(labels) and not (0 <= labels.min() and labels.max() < n_actions):
+        raise ValueError(
+            f"{what} column {ACTION_COLUMN!r} must lie in [0, {n_actions}), got [{labels.min()}, {labels.max()}]"
         )
 
 
@@ -85,8 +102,8 @@ def aggregate(
         rows of D_new in theirs; index reset to 0..k-1; the union of both frames'
         columns (a metadata column missing in one frame is NA there).
     """
-    _check_columns(dataset, feature_names, "dataset")
-    _check_columns(new, feature_names, "new")
+    check_dataset(dataset, feature_names, "dataset")
+    check_dataset(new, feature_names, "new")
     s = validate_scale(scale, len(feature_names))
     r = validate_rho(rho)
     x_old = _features(dataset, feature_names)
@@ -113,7 +130,7 @@ def deduplicate(
     Use once on D0 so that the invariant "no two rows within ρ" holds from the start;
     `aggregate` then preserves it. Shapes as in `aggregate`.
     """
-    _check_columns(dataset, feature_names, "dataset")
+    check_dataset(dataset, feature_names, "dataset")
     s = validate_scale(scale, len(feature_names))
     keep = _keep_latest(_features(dataset, feature_names), s, validate_rho(rho))
     return dataset.loc[keep].reset_index(drop=True)

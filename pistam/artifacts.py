@@ -44,6 +44,26 @@ def save_npz_atomic(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> N
         np.savez(f, **arrays)
 
 
+def read_npz(path: str | os.PathLike, kind: str) -> dict[str, np.ndarray]:
+    """Every array of the pistam ``kind`` file ``path`` (``allow_pickle=False``), read into memory.
+
+    Anything that is not a readable plain-array .npz — missing, truncated, not a zip, or holding pickled
+    objects — raises one ValueError: "PATH is not a pistam KIND file: …".
+    """
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: data[key] for key in data.files}
+    except FileNotFoundError:
+        raise ValueError(f"{path} is not a pistam {kind} file: it does not exist") from None
+    except (zipfile.BadZipFile, EOFError, OSError) as error:
+        raise ValueError(f"{path} is not a pistam {kind} file: not a readable .npz ({error})") from None
+    except ValueError as error:
+        reason = "it holds object arrays, which pistam never writes" if "pickle" in str(error) else str(error)
+        raise ValueError(f"{path} is not a pistam {kind} file: {reason}") from None
+
+
 def write_parquet(frame: pd.DataFrame, path: str | os.PathLike) -> None:
     with atomic_path(path) as tmp:
         frame.to_parquet(tmp, index=False)
@@ -54,10 +74,34 @@ def write_text(text: str, path: str | os.PathLike) -> None:
         tmp.write_text(text)
 
 
-def write_iteration(folder: Path, *, dataset: pd.DataFrame, theta, policy) -> None:
-    """One iteration's dataset (parquet), θ (npz) and policy (npz for the GMM, skops otherwise) under ``folder``."""
+def write_iteration(folder: Path, *, dataset: pd.DataFrame, theta, policy, tables: dict | None = None) -> None:
+    """One iteration's dataset (parquet), θ (npz), policy (npz for the GMM, skops otherwise) and its rows of
+    the run's tables (``tables``: name → frame, each ``NAME.parquet``) under ``folder``."""
     from pistam.policy import policy_file, save
 
     write_parquet(dataset, folder / "dataset.parquet")
     theta.save(folder / "theta.npz")
     save(policy, folder / policy_file(policy))
+    for name, frame in (tables or {}).items():
+        write_parquet(frame, folder / f"{name}.parquet")
+
+
+ITERATION_TABLES = ("trials", "searches", "summary")
+
+
+def read_iterations(folder: Path, completed: int):
+    """What ``write_iteration`` wrote for iterations 0…completed−1 of one algorithm under ``folder``: the last
+    one's dataset, policy and θ, and every iteration's table rows concatenated (name → frame)."""
+    from pistam.policy import load
+    from pistam.sta import Theta
+
+    last = folder / f"iteration_{completed - 1:02d}"
+    policies = [p for p in (last / "policy.npz", last / "policy.skops") if p.exists()]
+    if not policies:
+        raise ValueError(f"{last} holds no saved policy (policy.npz or policy.skops); the run cannot resume")
+    tables = {}
+    for name in ITERATION_TABLES:
+        frames = [pd.read_parquet(folder / f"iteration_{i:02d}" / f"{name}.parquet") for i in range(completed)]
+        frames = [f for f in frames if len(f)]
+        tables[name] = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return pd.read_parquet(last / "dataset.parquet"), load(policies[0]), Theta.load(last / "theta.npz"), tables

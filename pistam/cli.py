@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -63,21 +64,59 @@ def _paths(args: argparse.Namespace, name: str) -> tuple[Path, Path]:
     return out, recordings
 
 
+class _StopOnSignal:
+    """SIGTERM and SIGINT ask the run to stop at its next safe point (after the search in progress)."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def __enter__(self):
+        self._previous = {sig: signal.signal(sig, self._handle) for sig in (signal.SIGTERM, signal.SIGINT)}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+    def _handle(self, signum, frame) -> None:
+        if self.signal is not None:  # a second signal: stop now
+            raise KeyboardInterrupt
+        self.signal = signum
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from pistam.experiment import reproduce
+    from pistam.loop import RunStopped
 
     config = _config(args)
     out, recordings = _paths(args, "reproduce" if len(config.algorithms) > 1 else config.algorithms[0])
     started = time.perf_counter()
-    experiment = reproduce(
-        config,
-        out,
-        recordings_dir=recordings,
-        figures=not args.no_figures,
-        progress=not args.no_progress,
-        ladder=not args.no_ladder,
-        workers=args.workers,
-    )
+    with _StopOnSignal() as stop:
+        try:
+            experiment = reproduce(
+                config,
+                out,
+                recordings_dir=recordings,
+                figures=not args.no_figures,
+                progress=not args.no_progress,
+                ladder=not args.no_ladder,
+                workers=args.workers,
+                resume=args.resume,
+                overwrite=args.overwrite,
+                should_stop=stop,
+            )
+        except RunStopped as stopped:
+            name = signal.Signals(stop.signal).name if stop.signal else "a stop request"
+            print(
+                f"pistam: stopped by {name} at {stopped.algorithm} iteration {stopped.iteration} (not complete); "
+                f"the completed iterations are in {out}/ (recordings marked partial). "
+                f"Continue with the same command and --resume.",
+                file=sys.stderr,
+            )
+            return 128 + (stop.signal or 0)
     iterations = experiment.tables["iterations"]
     print(
         iterations[
@@ -136,6 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     from pistam.config import POLICIES
 
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, helptext in (
         ("reproduce", "run π-STAM and the baseline with the paper's settings; write tables, figures, recordings"),
@@ -154,6 +194,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
         p.add_argument("--no-ladder", action="store_true", help="do not evaluate the reference ladder")
         p.add_argument("--workers", type=int, help="processes for the ladder's trials (default: all cores)")
+        p.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
+        p.add_argument("--overwrite", action="store_true", help="replace whatever run --out holds")
         if name == "train":
             p.add_argument("--algorithm", choices=("pistam", "baseline"), default="pistam")
         p.set_defaults(func=_reproduce)
@@ -174,8 +216,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    """Run a command; an error is one line ``pistam: error: …`` and exit code 2 (a traceback with --debug)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, TypeError, KeyError, OSError, RuntimeError) as error:
+        if args.debug:
+            raise
+        message = error.args[0] if isinstance(error, KeyError) and error.args else str(error)
+        print(f"pistam: error: {message}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,8 @@ BACKUPS = ("final", "mean")
 VALUES = ("average", "best")
 THETA_ENCODINGS = ("raw", "handover")
 POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
+ALGORITHMS = ("pistam", "baseline")
+DATA_CHOICES = ("all", "searched")
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,10 @@ class Config:
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
     there are any (D0's random labels then shape θ but no longer the policy). With "all", D0's 270 random
     labels sit where every roll-in starts and the policy keeps choosing random actions there (README)."""
+    theta_data: str = "all"
+    """What θ_i (Eq. 3) is fitted on: "all" of D (the paper), or "searched" — only the UCT-labelled pairs once
+    there are any, so that D0's random labels, which all sit around Δ, stop making every action afforded
+    there (an action no search has chosen is then legal only through ε)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -115,48 +122,32 @@ class Config:
     def __post_init__(self) -> None:
         def need(ok: bool, name: str, rule: str) -> None:
             if not ok:
-                raise ValueError(f"{name} must be {rule}, got {getattr(self, name)!r}")
+                raise ValueError(f"config field {name} must be {rule}, got {getattr(self, name)!r}")
 
-        for name in (
-            "iterations",
-            "rollin_steps",
-            "horizon",
-            "simulations_per_legal",
-            "d0_per_action",
-            "trials",
-            "trial_steps",
-            "k_max",
-            "policy_k_max",
-            "max_steps",
-        ):
+        for name, (low, high) in _INT_BOUNDS.items():
             value = getattr(self, name)
-            need(isinstance(value, int) and not isinstance(value, bool) and value >= 1, name, "an int >= 1")
-        need(isinstance(self.d0_walk, int) and self.d0_walk >= 0, "d0_walk", "an int >= 0")
-        need(isinstance(self.seed, int) and self.seed >= 0, "seed", "an int >= 0")
-        need(isinstance(self.trial_seed, int) and self.trial_seed >= 0, "trial_seed", "an int >= 0")
-        need(0.0 <= self.epsilon <= 1.0, "epsilon", "in [0, 1]")
-        need(self.exploration >= 0.0, "exploration", ">= 0")
-        need(self.final_exploration is None or self.final_exploration >= 0.0, "final_exploration", "None or >= 0")
-        need(self.rho > 0.0, "rho", "> 0")
+            ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
+            need(ok, name, f"an int in [{low}, {high}]")
+        for name, (low, high) in _FLOAT_BOUNDS.items():
+            value = getattr(self, name)
+            if name == "final_exploration" and value is None:
+                continue
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            need(ok and low <= value <= high, name, f"a finite number in [{low}, {high}]")
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
-        need(self.prior in PRIORS, "prior", f"one of {PRIORS}")
-        need(self.policy_data in ("all", "searched"), "policy_data", 'one of ("all", "searched")')
-        need(self.rollout in ROLLOUTS, "rollout", f"one of {ROLLOUTS}")
-        need(self.backup in BACKUPS, "backup", f"one of {BACKUPS}")
-        need(self.value in VALUES, "value", f"one of {VALUES}")
-        need(self.theta_encoding in THETA_ENCODINGS, "theta_encoding", f"one of {THETA_ENCODINGS}")
-        need(self.policy in POLICIES, "policy", f"one of {POLICIES}")
+        need(self.rho > 0.0, "rho", "> 0")
+        for name, choices in _CHOICES.items():
+            need(isinstance(getattr(self, name), str) and getattr(self, name) in choices, name, f"one of {choices}")
+        need(isinstance(self.record, bool), "record", "true or false")
         need(
-            isinstance(self.rollins, int) and not isinstance(self.rollins, bool) and self.rollins >= 1,
-            "rollins",
-            "an int >= 1",
-        )
-        need(0.0 <= self.present_reach <= 0.3, "present_reach", "in [0, 0.3] m")
-        need(
-            len(self.algorithms) >= 1 and all(a in ("pistam", "baseline") for a in self.algorithms),
+            isinstance(self.algorithms, tuple)
+            and len(self.algorithms) >= 1
+            and all(isinstance(a, str) and a in ALGORITHMS for a in self.algorithms)
+            and len(set(self.algorithms)) == len(self.algorithms),
             "algorithms",
-            'a non-empty tuple of "pistam" and/or "baseline"',
+            f"a non-empty tuple of distinct names from {ALGORITHMS}",
         )
+        need(isinstance(self.extra, dict), "extra", "a dict (a JSON object)")
 
     @classmethod
     def quick(cls, **overrides: Any) -> Config:
@@ -190,16 +181,73 @@ class Config:
         return json.dumps(data, indent=2, sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> Config:
-        data = json.loads(text)
+    def from_json(cls, text: str, *, source: str = "config JSON") -> Config:
+        """A config from JSON text: an object of known fields (``source`` names it in errors)."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{source} is not valid JSON: {error}") from None
+        if not isinstance(data, dict):
+            raise ValueError(f"{source} must be a JSON object of config fields, got a {type(data).__name__}")
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - known
         if unknown:
-            raise ValueError(f"unknown config fields {sorted(unknown)}; known: {sorted(known)}")
+            raise ValueError(f"{source}: unknown config fields {sorted(unknown)}; known: {sorted(known)}")
         if "algorithms" in data:
+            if not isinstance(data["algorithms"], list):
+                raise ValueError(f"{source}: algorithms must be a list, got {data['algorithms']!r}")
             data["algorithms"] = tuple(data["algorithms"])
-        return cls(**data)
+        try:
+            return cls(**data)
+        except ValueError as error:
+            raise ValueError(f"{source}: {error}") from None
 
     @classmethod
     def load(cls, path: str | Path) -> Config:
-        return cls.from_json(Path(path).read_text())
+        try:
+            text = Path(path).read_text()
+        except (OSError, UnicodeDecodeError) as error:
+            raise ValueError(f"cannot read config file {path}: {error}") from None
+        return cls.from_json(text, source=f"config file {path}")
+
+
+_INT_BOUNDS: dict[str, tuple[int, int]] = {
+    "seed": (0, 2**63 - 1),
+    "trial_seed": (0, 2**63 - 1),
+    "iterations": (1, 100),
+    "rollin_steps": (1, 10_000),
+    "rollins": (1, 1_000),
+    "horizon": (1, 20),
+    "simulations_per_legal": (1, 1_000),
+    "d0_per_action": (1, 10_000),
+    "d0_walk": (0, 1_000),
+    "trials": (1, 10_000),
+    "trial_steps": (1, 10_000),
+    "k_max": (1, 50),
+    "policy_k_max": (1, 50),
+    "max_steps": (1, 100_000),
+}
+"""Integer fields and their inclusive bounds. The upper bounds keep a run feasible on one machine (a k_max of
+10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""
+
+_FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
+    "epsilon": (0.0, 1.0),
+    "exploration": (0.0, 100.0),
+    "final_exploration": (0.0, 100.0),
+    "rho": (0.0, 1_000.0),
+    "reg_covar": (0.0, 100.0),
+    "present_reach": (0.0, 0.3),
+}
+"""Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration`` may be None."""
+
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "prior": PRIORS,
+    "policy_data": DATA_CHOICES,
+    "theta_data": DATA_CHOICES,
+    "rollout": ROLLOUTS,
+    "backup": BACKUPS,
+    "value": VALUES,
+    "theta_encoding": THETA_ENCODINGS,
+    "policy": POLICIES,
+}
+"""String fields and their allowed values."""

@@ -56,3 +56,6 @@ class Observer:
 
     def run_done(self, *, algorithm: str) -> None:
         """The run of ``algorithm`` is over (flush and close recordings here)."""
+
+    def run_stopped(self, *, algorithm: str, completed: int) -> None:
+        """The run was stopped (a signal) after ``completed`` complete iterations; none follows in this process."""

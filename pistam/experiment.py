@@ -11,7 +11,8 @@ from pistam import artifacts
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.events import Observer
-from pistam.loop import RunResult, run
+from pistam.loop import RunResult, RunStopped, run
+from pistam.runfolder import open_run, remove_temporaries
 
 TABLES = ("trials", "searches", "iterations")
 
@@ -38,6 +39,9 @@ def reproduce(
     progress: bool = True,
     ladder: bool = True,
     workers: int | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    should_stop=None,
 ) -> Experiment:
     """Run every algorithm of ``config`` and write ``config.json``, the tables (parquet), figures and ``.rrd``.
 
@@ -47,21 +51,53 @@ def reproduce(
     Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations,ladder}.parquet``, ``figures/*.png``,
     ``<algorithm>/iteration_XX/{dataset.parquet,theta.npz,policy.npz}``; recordings go to
     ``recordings_dir/<algorithm>.rrd`` (default ``out_dir/recordings``).
+
+    The folder's manifest ``run.json`` (``pistam.runfolder``) records each completed iteration. A folder that
+    already holds files is refused unless ``resume`` (continue the run it holds, same config: the result is
+    that of an uninterrupted run) or ``overwrite`` (replace it). ``should_stop`` (asked after every search)
+    stops the run at that point: the manifest says "interrupted", each recording holds the complete
+    iterations marked partial, and ``RunStopped`` is raised.
     """
     out_dir = Path(out_dir)
     recordings_dir = Path(recordings_dir) if recordings_dir is not None else out_dir / "recordings"
+    if recordings_dir.exists() and not recordings_dir.is_dir():
+        raise ValueError(f"recordings folder {recordings_dir} is a file; pass a folder")
+    folder = open_run(out_dir, config, resume=resume, overwrite=overwrite)
+    remove_temporaries(recordings_dir)
     artifacts.write_text(config.to_json(), out_dir / "config.json")
     d0 = config_dataset(config)
     artifacts.write_parquet(d0, out_dir / "d0.parquet")
     runs, recordings = {}, {}
     for algorithm in config.algorithms:
         observer: Observer = Observer()
+        completed = folder.completed.get(algorithm, 0)
         if config.record:
+            import shutil
+
             from pistam.record import RerunObserver
 
             recordings[algorithm] = recordings_dir / f"{algorithm}.rrd"
             observer = RerunObserver(recordings[algorithm])
-        runs[algorithm] = run(config, algorithm, d0=d0, out_dir=out_dir, observer=observer, progress=progress)
+            if completed == 0 and observer.parts.exists():
+                shutil.rmtree(observer.parts)  # parts of an earlier run in this recordings folder
+        if completed == config.iterations + 1:
+            runs[algorithm] = finished_run(config, out_dir, algorithm)
+            continue
+        try:
+            runs[algorithm] = run(
+                config,
+                algorithm,
+                d0=d0,
+                out_dir=out_dir,
+                observer=observer,
+                progress=progress,
+                completed=completed,
+                saved=lambda i, a=algorithm: folder.mark(a, i),
+                should_stop=should_stop,
+            )
+        except RunStopped:
+            folder.finish("interrupted")
+            raise
     tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
     for name, frame in tables.items():
         artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
@@ -85,7 +121,24 @@ def reproduce(
         written = write_figures(
             out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
         )
+    folder.finish("complete")
     return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table)
+
+
+def finished_run(config: Config, out_dir: Path, algorithm: str) -> RunResult:
+    """The result of ``algorithm``'s complete run in ``out_dir``, read back from its iteration folders."""
+    from pistam.loop import SEARCH_COLUMNS
+
+    dataset, policy, theta, done = artifacts.read_iterations(out_dir / algorithm, config.iterations + 1)
+    return RunResult(
+        algorithm=algorithm,
+        policy=policy,
+        theta=theta,
+        dataset=dataset,
+        trials=done["trials"],
+        searches=done["searches"].reindex(columns=SEARCH_COLUMNS),
+        iterations=done["summary"],
+    )
 
 
 def results_markdown(out_dir: str | Path) -> str:

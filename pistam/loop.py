@@ -20,6 +20,7 @@ are ``Config`` fields (``rollout``, ``backup``, ``value``, ``policy``), each wit
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +29,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from pistam import artifacts
-from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
+from pistam.aggregation import aggregate, check_dataset, deduplicate, pairs_to_frame
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, NULL_ACTION, HandoverEnv
@@ -68,14 +69,18 @@ def _seed(*words: int) -> int:
 def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[object, Theta]:
     """π_i (the ``config.policy`` classifier) and θ_i (Eq. 3) on the aggregated dataset.
 
-    θ always sees all of D. The policy sees all of D too (Algorithm 1), unless ``config.policy_data`` is
-    "searched": then, once searches have labelled states, it is trained on those pairs alone, not on D0's.
+    Both see all of D (Algorithm 1, Eq. 3), unless ``config.policy_data`` or ``config.theta_data`` is
+    "searched": then, once searches have labelled states, that model is fitted on those pairs alone, not on D0's.
     """
+    check_dataset(dataset, FEATURE_NAMES, n_actions=N_ACTIONS)
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     y = dataset["action"].to_numpy(dtype=np.int64)
-    rows = np.ones(len(dataset), dtype=bool)
-    if config.policy_data == "searched" and "source" in dataset.columns and (dataset["source"] == "uct").any():
-        rows = (dataset["source"] == "uct").to_numpy()
+    every = np.ones(len(dataset), dtype=bool)
+    searched = every
+    if "source" in dataset.columns and (dataset["source"] == "uct").any():
+        searched = (dataset["source"] == "uct").to_numpy()
+    rows = searched if config.policy_data == "searched" else every
+    theta_rows = searched if config.theta_data == "searched" else every
     policy = make_policy(
         config.policy,
         k_max=config.policy_k_max,
@@ -83,8 +88,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         random_state=_seed(config.seed, iteration, 1),
     ).fit(x[rows], y[rows])
     theta = fit_theta(
-        x,
-        y,
+        x[theta_rows],
+        y[theta_rows],
         action_names=ACTION_NAMES,
         feature_names=FEATURE_NAMES,
         k_max=config.k_max,
@@ -118,7 +123,9 @@ def legal_function(algorithm: str, theta: Theta | None, *, epsilon: float, rng: 
         return lambda features: everyone
     if algorithm != "pistam":
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
-    return lambda features: legal_actions(log_affordances(theta, features), epsilon=epsilon, rng=rng)
+    return lambda features: legal_actions(
+        log_affordances(theta, features), epsilon=epsilon, rng=rng, n_actions=N_ACTIONS
+    )
 
 
 def rollout_function(config: Config, policy=None):
@@ -176,12 +183,14 @@ def improve(
     iteration: int,
     observer: Observer,
     progress: bool = False,
+    should_stop: Callable[[], bool] | None = None,
 ) -> tuple[pd.DataFrame, list]:
     """Lines 1–3 of Algorithm 1 for one iteration: roll in π̃_{i-1}, search at every s_t, aggregate.
 
     ``config.rollins`` roll-ins of T steps each, from their own s_0 ~ Δ (the first from the seed Algorithm 1's
     single roll-in has always used); t counts on across them, so every search keeps its own
     ``search_rng(seed, i, t)``. Returns the aggregated dataset and one statistics row per search.
+    ``should_stop`` is asked after every search; when it says so, ``RunStopped`` is raised.
     """
     i, sim = iteration, HandoverSimulator(env)
     rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
@@ -212,7 +221,17 @@ def improve(
             h=np.arange(1, len(result.actions) + 1),
         )
         dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+        if should_stop is not None and should_stop():
+            raise RunStopped(algorithm, i)
     return dataset, rows
+
+
+class RunStopped(Exception):
+    """A run was asked to stop (``should_stop``) during iteration ``iteration``, which is not complete."""
+
+    def __init__(self, algorithm: str, iteration: int) -> None:
+        super().__init__(f"{algorithm} stopped during iteration {iteration}; resume to continue it")
+        self.algorithm, self.iteration = algorithm, iteration
 
 
 def run(
@@ -223,14 +242,23 @@ def run(
     out_dir: str | Path | None = None,
     observer: Observer | None = None,
     progress: bool = True,
+    completed: int = 0,
+    saved: Callable[[int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> RunResult:
     """Algorithm 1 with ``algorithm="pistam"`` (legal actions from θ, Eq. 2) or ``"baseline"`` (all legal).
 
     ``d0`` defaults to ``config_dataset(config)`` (pass it to share one D0 between algorithms).
-    With ``out_dir`` each iteration's dataset, θ and policy are written under ``out_dir/algorithm/``.
+    With ``out_dir`` each iteration's dataset, θ, policy and table rows are written under
+    ``out_dir/algorithm/iteration_XX/``, then ``saved(i)`` is called. ``completed`` > 0 continues a run whose
+    iterations 0…completed−1 are there: it starts from their files and gives the result of an uninterrupted
+    run. ``should_stop`` is asked after every search and before every iteration; if it says so, the observer
+    gets ``run_stopped`` and ``RunStopped`` is raised.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    if not 0 <= completed <= config.iterations + 1 or (completed and out_dir is None):
+        raise ValueError(f"completed must be in [0, {config.iterations + 1}] and needs out_dir, got {completed}")
     observer = observer or Observer()
     env = config.make_env()
     if d0 is None:
@@ -242,62 +270,39 @@ def run(
     trials, searches, iterations = [], [], []
     dataset = deduplicate(d0, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)  # D ← D0
     policy, theta = None, None
-    for i in range(config.iterations + 1):
-        observer.iteration_started(algorithm=algorithm, iteration=i)
-        started = time.perf_counter()
-        iteration_searches = []
-        if i > 0:
-            dataset, iteration_searches = improve(env, dataset, policy, theta, config, algorithm, i, observer, progress)
-        searched = time.perf_counter()
-        policy, theta = fit_models(dataset, config, i)
-        fitted = time.perf_counter()
-        observer.model_fitted(algorithm=algorithm, iteration=i, theta=theta, policy=policy, dataset=dataset, env=env)
-        results = evaluate(
-            env,
-            greedy(policy),
-            seeds=trial_seeds,
-            steps=config.trial_steps,
-            observer=observer,
-            algorithm=algorithm,
-            iteration=i,
-        )
-        evaluated = time.perf_counter()
-        if folder is not None:
-            artifacts.write_iteration(folder / f"iteration_{i:02d}", dataset=dataset, theta=theta, policy=policy)
-        rewards = np.array([r.mean_reward for r in results])
-        trials += [
-            dict(
-                algorithm=algorithm,
-                iteration=i,
-                trial=k,
-                seed=r.seed,
-                mean_reward=r.mean_reward,
-                success=r.success,
-                steps_taken=r.steps_taken,
+    if completed:
+        dataset, policy, theta, done = artifacts.read_iterations(folder, completed)
+        trials, searches, iterations = (done[name].to_dict("records") for name in ("trials", "searches", "summary"))
+    i = completed
+    try:
+        for i in range(completed, config.iterations + 1):
+            if should_stop is not None and should_stop():
+                raise RunStopped(algorithm, i)
+            policy, theta, dataset, rows = _iteration(
+                env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds
             )
-            for k, r in enumerate(results)
-        ]
-        searches += iteration_searches
-        summary = dict(
-            algorithm=algorithm,
-            iteration=i,
-            dataset_size=len(dataset),
-            rollin_search_seconds=searched - started,
-            fit_seconds=fitted - searched,
-            iteration_seconds=fitted - started,
-            eval_seconds=evaluated - fitted,
-            reward_mean=float(rewards.mean()),
-            reward_std=float(rewards.std()),
-            success_rate=float(np.mean([r.success for r in results])),
-            **{
-                f"expanded_{k}": int(sum(s[f"expanded_{k}"] for s in iteration_searches))
-                for k in ("affordance", "random", "all")
-            },
-            expanded=int(sum(s["expanded"] for s in iteration_searches)),
-            rollout_steps=int(sum(s["rollout_steps"] for s in iteration_searches)),
-        )
-        iterations.append(summary)
-        observer.iteration_done(algorithm=algorithm, iteration=i, summary=summary)
+            if folder is not None:
+                artifacts.write_iteration(
+                    folder / f"iteration_{i:02d}",
+                    dataset=dataset,
+                    theta=theta,
+                    policy=policy,
+                    tables={
+                        "trials": pd.DataFrame(rows["trials"]),
+                        "searches": pd.DataFrame(rows["searches"], columns=SEARCH_COLUMNS),
+                        "summary": pd.DataFrame([rows["summary"]]),
+                    },
+                )
+            trials += rows["trials"]
+            searches += rows["searches"]
+            iterations.append(rows["summary"])
+            observer.iteration_done(algorithm=algorithm, iteration=i, summary=rows["summary"])
+            if saved is not None:
+                saved(i)
+    except RunStopped:
+        observer.run_stopped(algorithm=algorithm, completed=i)
+        env.close()
+        raise
     observer.run_done(algorithm=algorithm)
     env.close()
     return RunResult(
@@ -309,6 +314,63 @@ def run(
         searches=pd.DataFrame(searches, columns=SEARCH_COLUMNS),
         iterations=pd.DataFrame(iterations),
     )
+
+
+def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds):
+    """One iteration i of Algorithm 1 (i = 0: the fit on D0): π_i, θ_i, D, and its table rows."""
+    observer.iteration_started(algorithm=algorithm, iteration=i)
+    started = time.perf_counter()
+    iteration_searches = []
+    if i > 0:
+        dataset, iteration_searches = improve(
+            env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop
+        )
+    searched = time.perf_counter()
+    policy, theta = fit_models(dataset, config, i)
+    fitted = time.perf_counter()
+    observer.model_fitted(algorithm=algorithm, iteration=i, theta=theta, policy=policy, dataset=dataset, env=env)
+    results = evaluate(
+        env,
+        greedy(policy),
+        seeds=trial_seeds,
+        steps=config.trial_steps,
+        observer=observer,
+        algorithm=algorithm,
+        iteration=i,
+    )
+    evaluated = time.perf_counter()
+    rewards = np.array([r.mean_reward for r in results])
+    trials = [
+        dict(
+            algorithm=algorithm,
+            iteration=i,
+            trial=k,
+            seed=r.seed,
+            mean_reward=r.mean_reward,
+            success=r.success,
+            steps_taken=r.steps_taken,
+        )
+        for k, r in enumerate(results)
+    ]
+    summary = dict(
+        algorithm=algorithm,
+        iteration=i,
+        dataset_size=len(dataset),
+        rollin_search_seconds=searched - started,
+        fit_seconds=fitted - searched,
+        iteration_seconds=fitted - started,
+        eval_seconds=evaluated - fitted,
+        reward_mean=float(rewards.mean()),
+        reward_std=float(rewards.std()),
+        success_rate=float(np.mean([r.success for r in results])),
+        **{
+            f"expanded_{k}": int(sum(s[f"expanded_{k}"] for s in iteration_searches))
+            for k in ("affordance", "random", "all")
+        },
+        expanded=int(sum(s["expanded"] for s in iteration_searches)),
+        rollout_steps=int(sum(s["rollout_steps"] for s in iteration_searches)),
+    )
+    return policy, theta, dataset, dict(trials=trials, searches=iteration_searches, summary=summary)
 
 
 SEARCH_COLUMNS = [

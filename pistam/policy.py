@@ -23,7 +23,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from pistam.artifacts import atomic_path, save_npz_atomic
+from pistam.artifacts import atomic_path, read_npz, save_npz_atomic
 from pistam.config import POLICIES
 from pistam.encoding import HandoverEncoding, bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.env.features import N_FEATURES
@@ -128,7 +128,15 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         cont, bits = split(X, self.encoding)
         prepared = prepare_mixtures(self.weights_, self.means_, self.precisions_cholesky_)
         jll = self.class_log_prior_ + mixture_log_density((cont - self.shift_) / self.scale_, prepared)
-        return jll + bernoulli_log_likelihood(self.bit_log_p_, bits)
+        jll = jll + bernoulli_log_likelihood(self.bit_log_p_, bits)
+        bad = np.isnan(jll).any(axis=1) | ~np.isfinite(jll).any(axis=1)
+        if bad.any():
+            rows = np.flatnonzero(bad)
+            raise ValueError(
+                f"states {rows[:5].tolist()} lie outside every class's support (largest |value| "
+                f"{np.abs(X[rows]).max():.3g}); pass states of the world the policy was fitted on"
+            )
+        return jll
 
     def predict_log_proba(self, X) -> np.ndarray:
         """Log posterior class probabilities, ``(n, C)`` in the order of ``classes_``."""
@@ -168,19 +176,56 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         ``random_state`` is not stored (it only matters for refitting); str labels
         come back as a fixed-width str array.
         """
-        with np.load(path, allow_pickle=False) as data:
-            missing = [key for key in _ARRAYS + _PARAMS if key not in data.files]
-            if missing:
-                raise ValueError(f"{path} is not a saved GMMPolicy: missing {missing}; use GMMPolicy.save")
+        data = read_npz(path, "policy")
+        missing = [key for key in _ARRAYS + _PARAMS if key not in data]
+        if missing:
+            raise ValueError(f"{path} is not a pistam policy file: missing {missing}; write it with GMMPolicy.save")
+        try:
             params = {key: data[key].item() for key in _PARAMS}
             params["encoding"] = str(params["encoding"]) or None
+            if params["encoding"] not in ENCODINGS:
+                raise ValueError(f"encoding must be one of {ENCODINGS}, got {params['encoding']!r}")
             policy = cls(**params)
-            for key in _ARRAYS:
-                setattr(policy, key, data[key])
-            if "feature_names_in_" in data.files:
-                policy.feature_names_in_ = data["feature_names_in_"].astype(object)
+            _check_arrays(data, params["encoding"])
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path} is not a pistam policy file: {error}") from None
+        for key in _ARRAYS:
+            setattr(policy, key, data[key])
+        if "feature_names_in_" in data:
+            policy.feature_names_in_ = data["feature_names_in_"].astype(object)
         policy.n_features_in_ = N_FEATURES if policy.encoding else policy.shift_.shape[0]
         return policy
+
+
+def _check_arrays(data: dict[str, np.ndarray], encoding: str | None) -> None:
+    """Raise ValueError unless a saved GMMPolicy's arrays agree in shape and are finite."""
+    c = data["classes_"].shape[0] if data["classes_"].ndim == 1 else -1
+    k = data["weights_"].shape[1] if data["weights_"].ndim == 2 else -1
+    d = data["shift_"].shape[0] if data["shift_"].ndim == 1 else -1
+    b = 0
+    if encoding:
+        from pistam.encoding import BIT_COLUMNS, ENCODED_NAMES
+
+        b = len(BIT_COLUMNS)
+        if d != len(ENCODED_NAMES) - b:
+            raise ValueError(f"shift_ has {d} features, the {encoding!r} encoding {len(ENCODED_NAMES) - b}")
+    shapes = dict(
+        class_log_prior_=(c,),
+        weights_=(c, k),
+        means_=(c, k, d),
+        precisions_cholesky_=(c, k, d, d),
+        n_components_=(c,),
+        n_samples_=(c,),
+        scale_=(d,),
+        bit_log_p_=(c, b, 2),
+    )
+    for key, shape in shapes.items():
+        if data[key].shape != shape:
+            raise ValueError(f"{key} has shape {data[key].shape}, expected {shape} (C={c} classes, K={k}, D={d})")
+        if not np.all(np.isfinite(data[key])):
+            raise ValueError(f"{key} holds NaN or inf")
+    if not np.all(data["scale_"] > 0):
+        raise ValueError("scale_ must be > 0")
 
 
 def _generator(random_state) -> np.random.Generator:

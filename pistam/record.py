@@ -6,7 +6,8 @@ when ``config.record``. Open a recording with ``rerun FILE.rrd`` (native viewer)
 before importing rerun to embed the viewer's assets in the notebook instead of serving them).
 
 Timelines: ``iteration`` (i of Algorithm 1, 0 = the fit on D0), ``rollin_step`` (t), ``uct_level`` (h),
-``expansion`` (run-wide index of UCT expansion steps), ``node`` (run-wide index of masks), ``trial``,
+``expansion`` (index of UCT expansion steps within the iteration), ``node`` (index of masks within the
+iteration; so each iteration's part of a recording is the same whether or not the run was resumed), ``trial``,
 ``episode_step`` and ``sim_time`` (evaluation trials; 0.1 s of simulation per step). No wall-clock data is
 logged unless ``timings=True`` (the ``log_time`` timeline is off), so two runs of one config give recordings
 that ``rerun rrd compare`` finds equal.
@@ -44,6 +45,10 @@ from __future__ import annotations
 
 import datetime
 import hashlib
+import os
+import shutil
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -148,6 +153,13 @@ def _seq(name: str, values) -> rr.TimeColumn:
 class RerunObserver(Observer):
     """Writes one run (one algorithm) to ``path`` as a Rerun ``.rrd`` with ``default_blueprint`` embedded.
 
+    The run is written in parts, each to a temporary file renamed on completion, under ``.<name>.parts/``
+    next to ``path``: ``static.rrd`` (scene, blueprint, names) and one ``iteration_XX.rrd`` per completed
+    iteration. ``run_done`` merges them into ``path`` (``rerun rrd merge``, again through a temporary file) and
+    removes the parts; ``run_stopped`` merges the completed ones with a ``status`` entity saying "partial" and
+    keeps them, so that a resumed run (which starts again at its first incomplete iteration) ends with the
+    same recording as an uninterrupted one. ``path`` never holds a half-written file.
+
     Args:
         path: the ``.rrd`` file (its folder is created).
         frames_trials: evaluation trials per iteration (the first ones) whose camera images are rendered and
@@ -178,23 +190,25 @@ class RerunObserver(Observer):
                 f"{frames_trials}, {scene_trials}, {frame_every}, {heatmap_nats}"
             )
         self.path = Path(path)
+        self.parts = self.path.parent / f".{self.path.stem}.parts"
+        self._part: tuple[Path, Path] | None = None
+        self._running = False
         self.frames_trials, self.scene_trials, self.frame_every = frames_trials, scene_trials, frame_every
         self.heatmap_nats, self.timings = float(heatmap_nats), timings
         self.rec: rr.RecordingStream | None = None
         self.counts = {"masks": 0, "expansions": 0, "searches": 0, "heatmaps": 0, "frames": 0}
         """What was logged so far (masks, expansions, searches, heat-maps, camera frames)."""
+        self.offsets = {"masks": 0, "expansions": 0}
+        """Masks and expansions logged so far in this iteration: the first ``node`` and ``expansion`` index."""
 
     # -- run ----------------------------------------------------------------------------------------------
 
     def run_started(self, *, algorithm: str, config: Any, env: Any) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        rec = rr.RecordingStream(
-            APPLICATION_ID, recording_id=recording_id(config, algorithm), batcher_config=_deterministic_batcher()
-        )
-        rec.set_log_time_enabled(False)
-        rec.save(self.path, default_blueprint=default_blueprint())
+        self.parts.mkdir(parents=True, exist_ok=True)
+        self._recording_id = recording_id(config, algorithm)
+        rec = self._open_part("static", blueprint=True)
         rec.send_recording_name(f"{algorithm} seed {config.seed}")
-        self.rec, self.env, self.config = rec, env, config
+        self.rec, self.env, self.config, self._running = rec, env, config, True
         self.counts = dict.fromkeys(self.counts, 0)
         self._height, self._width = env.render_size
         self._dt = float(env.model.opt.timestep * env.n_substeps)
@@ -222,13 +236,60 @@ class RerunObserver(Observer):
         rec.log("search/levels/reason", rr.AnyValues(reason_names=list(REASON_NAMES)), static=True)
 
     def run_done(self, *, algorithm: str) -> None:
-        if self.rec is None:
+        if not self._running:
             return
+        if self._part is not None:
+            self._close_part()
+        merge_recordings([self.parts / "static.rrd", *self._iteration_parts(self.config.iterations + 1)], self.path)
+        shutil.rmtree(self.parts)
+        self._release()
+
+    def run_stopped(self, *, algorithm: str, completed: int) -> None:
+        """The run stopped before its end with ``completed`` iterations done: write them, marked partial."""
+        if not self._running:
+            return
+        if self._part is not None:  # an iteration in progress is incomplete: drop it (keep the static part)
+            self._close_part(keep=self._part[1].stem == "static")
+        rec = self._open_part("status")
+        rec.send_recording_name(f"{algorithm} seed {self.config.seed} (partial: {completed} iterations)")
+        rec.log("status", rr.TextDocument(f"partial: iterations 0–{completed - 1} of this run are complete"),
+                static=True)  # fmt: skip
+        self._close_part()
+        status = self.parts / "status.rrd"
+        merge_recordings([self.parts / "static.rrd", *self._iteration_parts(completed), status], self.path)
+        status.unlink()
+        self._release()
+
+    def _iteration_parts(self, completed: int) -> list[Path]:
+        """The parts of iterations 0…completed−1 that are on disk, in order."""
+        return [p for i in range(completed) if (p := self.parts / f"iteration_{i:02d}.rrd").exists()]
+
+    def _open_part(self, name: str, *, blueprint: bool = False) -> rr.RecordingStream:
+        """A fresh stream of this recording writing the part ``name`` to a temporary file (``self.rec``)."""
+        rec = rr.RecordingStream(
+            APPLICATION_ID, recording_id=self._recording_id, batcher_config=_deterministic_batcher()
+        )
+        rec.set_log_time_enabled(False)
+        tmp = self.parts / f".{name}.rrd.tmp"
+        rec.save(tmp, default_blueprint=default_blueprint() if blueprint else None)
+        self.rec, self._part = rec, (tmp, self.parts / f"{name}.rrd")
+        return rec
+
+    def _close_part(self, *, keep: bool = True) -> None:
         self.rec.flush()
         self.rec.disconnect()
-        self.rec = None
+        tmp, final = self._part
+        if keep:
+            os.replace(tmp, final)
+        else:
+            tmp.unlink(missing_ok=True)
+        self._part, self.rec = None, None
+
+    def _release(self) -> None:
+        self.rec, self._running = None, False
         if self._renderer is not None:
             self._renderer.close()
+            self._renderer = None
         self._heat_env.close()
 
     def _ball_xy(self) -> np.ndarray:
@@ -242,6 +303,10 @@ class RerunObserver(Observer):
     # -- roll-in --------------------------------------------------------------------------------------------
 
     def iteration_started(self, *, algorithm: str, iteration: int) -> None:
+        if self._part is not None:
+            self._close_part()  # the static part
+        self._open_part(f"iteration_{iteration:02d}")
+        self.offsets = dict.fromkeys(self.offsets, 0)
         self._rollin_path = []
 
     def rollin_step(self, *, algorithm, iteration, t, features, action, reward) -> None:
@@ -391,7 +456,21 @@ class RerunObserver(Observer):
         if self.timings:
             for key in ("rollin_search_seconds", "fit_seconds", "eval_seconds", "iteration_seconds"):
                 rec.log(f"results/seconds/{key.removesuffix('_seconds')}", rr.Scalars(summary[key]))
-        rec.flush()  # a deterministic chunk boundary
+        self._close_part()  # the iteration's part is complete on disk before the run's manifest says so
+
+
+def merge_recordings(parts: list[Path], path: Path) -> None:
+    """``rerun rrd merge`` of ``parts`` into ``path``, through a temporary file (``path`` is never partial)."""
+    from pistam.artifacts import atomic_path
+
+    with atomic_path(path) as tmp:
+        done = subprocess.run(
+            [sys.executable, "-m", "rerun", "rrd", "merge", *map(str, parts), "-o", str(tmp)],
+            capture_output=True,
+            text=True,
+        )
+        if done.returncode != 0:
+            raise RuntimeError(f"rerun rrd merge failed for {path}: {done.stderr.strip()[-500:]}")
 
 
 def read_entities(path: str | Path) -> dict[str, list]:

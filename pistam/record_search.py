@@ -46,7 +46,7 @@ def log_search(obs: RerunObserver, *, iteration: int, t: int, result: SearchResu
     # masks: one row per node with a legal set
     m = len(nodes)
     if m:
-        first = obs.counts["masks"]
+        first = obs.offsets["masks"]
         idx = [
             const("iteration", iteration, m),
             const("rollin_step", t, m),
@@ -68,11 +68,12 @@ def log_search(obs: RerunObserver, *, iteration: int, t: int, result: SearchResu
         ]
         rec.send_columns("search/masks", indexes=idx, columns=cols)
         obs.counts["masks"] += m
+        obs.offsets["masks"] += m
 
-    # expansions and their rollouts: one row each, on the run-wide expansion timeline
+    # expansions and their rollouts: one row each, on the expansion timeline (numbered within the iteration)
     k = len(exps)
     if k:
-        first = obs.counts["expansions"]
+        first = obs.offsets["expansions"]
         idx = [
             const("iteration", iteration, k),
             const("rollin_step", t, k),
@@ -103,6 +104,7 @@ def log_search(obs: RerunObserver, *, iteration: int, t: int, result: SearchResu
             columns=rr.LineStrips3D.columns(strips=strips).partition(np.full(len(rolls), 3)),
         )
         obs.counts["expansions"] += k
+        obs.offsets["expansions"] += k
         # the whole search at once, for the rollin_step timeline
         rec.reset_time()
         rec.set_time("iteration", sequence=iteration)

@@ -32,7 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
-from pistam.artifacts import save_npz_atomic
+from pistam.artifacts import read_npz, save_npz_atomic
 from pistam.encoding import bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.mixture import _Prepared, fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 
@@ -109,6 +109,13 @@ class Theta:
                 )
         if np.any(self.scale <= 0) or not np.all(np.isfinite(self.scale)):
             raise ValueError("Theta.scale must be finite and > 0; use 1 for constant features")
+        for key in ("weights", "means", "precisions_cholesky", "shift"):
+            if not np.all(np.isfinite(getattr(self, key))):
+                raise ValueError(f"Theta.{key} must be finite (it holds NaN or inf)")
+        if np.any(self.weights < 0) or np.any(self.n_samples < 0):
+            raise ValueError("Theta.weights and Theta.n_samples must be >= 0")
+        if np.any(self.n_components < 0) or np.any(self.n_components > max(k, 0)):
+            raise ValueError(f"Theta.n_components must lie in [0, {k}] (K components per action)")
 
     @property
     def n_actions(self) -> int:
@@ -135,18 +142,21 @@ class Theta:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Theta:
-        """Read a theta written by ``save`` (``allow_pickle=False``)."""
-        with np.load(path, allow_pickle=False) as data:
-            missing = [key for key in _THETA_KEYS if key not in data.files]
-            if missing:
-                raise ValueError(f"{path} is not a saved Theta: missing {missing}; write it with Theta.save")
-            fields = {key: data[key] for key in _THETA_KEYS}
-            if "encoding" in data.files:
-                fields["encoding"] = str(data["encoding"])
-                fields["bit_log_p"] = data["bit_log_p"]
-        fields["action_names"] = tuple(fields["action_names"].tolist())
-        fields["feature_names"] = tuple(fields["feature_names"].tolist())
-        return cls(**fields)
+        """Read a theta written by ``save`` (``allow_pickle=False``); anything else raises one ValueError."""
+        data = read_npz(path, "theta")
+        missing = [key for key in _THETA_KEYS if key not in data]
+        if missing:
+            raise ValueError(f"{path} is not a pistam theta file: missing {missing}; write it with Theta.save")
+        fields = {key: data[key] for key in _THETA_KEYS}
+        if "encoding" in data:
+            fields["encoding"] = str(data["encoding"])
+            fields["bit_log_p"] = data["bit_log_p"]
+        try:
+            fields["action_names"] = tuple(fields["action_names"].tolist())
+            fields["feature_names"] = tuple(fields["feature_names"].tolist())
+            return cls(**fields)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path} is not a pistam theta file: {error}") from None
 
 
 def fit_theta(
@@ -256,7 +266,7 @@ class LegalSet:
         return np.flatnonzero(self.mask)
 
 
-def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator) -> LegalSet:
+def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator, n_actions: int | None = None) -> LegalSet:
     """Legal actions by Eq. 2: ``lambda = 1/2 max_a f_a(s)``, legal iff ``f_a > lambda``.
 
     ``log_f (A,)`` from ``log_affordances`` (compared in log space:
@@ -266,11 +276,14 @@ def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator) -> LegalSe
     actions are inactive (max is -inf) none is legal by affordance. At least one
     action is always legal: the argmax is legal by affordance whenever it is finite;
     if every action is -inf and none was drawn, one action is chosen uniformly with
-    ``rng.integers`` (reason random; this extra draw happens only in that case).
+    ``rng.integers`` (reason random; this extra draw happens only in that case). ``n_actions``, when given,
+    is the A that ``log_f`` must have.
     """
     log_f = np.asarray(log_f, dtype=np.float64)
     if log_f.ndim != 1 or len(log_f) == 0:
         raise ValueError(f"log_f must be a non-empty 1-D array (A,), got shape {log_f.shape}")
+    if n_actions is not None and len(log_f) != n_actions:
+        raise ValueError(f"log_f has {len(log_f)} entries, expected one per action ({n_actions})")
     if not (log_f < np.inf).all():  # catches NaN and +inf in one pass
         raise ValueError("log_f contains NaN or +inf; pass log_affordances(theta, state) for one state")
     if not 0.0 <= epsilon <= 1.0:

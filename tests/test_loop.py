@@ -112,7 +112,7 @@ def test_a_different_seed_gives_a_different_run(tmp_path, runs):
 
 
 def test_bad_config_gets_one_clear_error(tmp_path):
-    with pytest.raises(ValueError, match="epsilon must be in"):
+    with pytest.raises(ValueError, match="epsilon must be a finite number in"):
         Config(epsilon=1.5)
     with pytest.raises(ValueError, match="algorithms"):
         Config(algorithms=("dagger",))
@@ -173,11 +173,12 @@ def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
         ("value", "median", "value must be one of"),
         ("policy", "svm", "policy must be one of"),
         ("theta_encoding", "pca", "theta_encoding must be one of"),
-        ("rollins", 0, "rollins must be an int >= 1"),
-        ("rollins", True, "rollins must be an int >= 1"),
-        ("policy_k_max", 0, "policy_k_max must be an int >= 1"),
-        ("present_reach", 0.5, "present_reach must be in"),
+        ("rollins", 0, "rollins must be an int in"),
+        ("rollins", True, "rollins must be an int in"),
+        ("policy_k_max", 0, "policy_k_max must be an int in"),
+        ("present_reach", 0.5, "present_reach must be a finite number in"),
         ("prior", "oracle", "prior must be one of"),
+        ("theta_data", "d0", "theta_data must be one of"),
     ],
 )
 def test_new_settings_are_validated(field, value, message):

@@ -142,7 +142,11 @@ def test_mask_count_equals_nodes_with_legal_sets(rerun_with_counter):
     assert counter.by_counter == counter.by_nodes
     assert logged == counter.by_counter
     assert set(logged) == set(zip(result.searches["iteration"], result.searches["t"], strict=True))
-    assert masks["node"] == list(range(sum(logged.values())))  # run-wide mask index, no gaps
+    per_iteration: dict = {}
+    for (i, _), n in logged.items():
+        per_iteration[i] = per_iteration.get(i, 0) + n
+    expected = [k for i in sorted(per_iteration) for k in range(per_iteration[i])]
+    assert masks["node"] == expected  # mask index within each iteration, no gaps
 
 
 @pytest.mark.parametrize("algorithm", ["pistam", "baseline"])

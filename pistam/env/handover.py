@@ -36,6 +36,10 @@ START_LATERAL = 0.05
 """Δ: lateral offset (m) drawn in ±START_LATERAL."""
 START_HEADING = np.deg2rad(10.0)
 """Δ: heading offset (rad) drawn in ±START_HEADING."""
+RESET_RANGES = {"distance": (0.05, 1.5), "lateral": (-0.5, 0.5), "heading": (-np.pi, np.pi)}
+"""Allowed values (m, m, rad) of the reset options that fix a start; outside them the world is not modelled."""
+PHYSICS_BOUND = 1e6
+"""|value| above which a snapshot's physics state is refused (positions are metres, velocities m/s)."""
 ARM_HOME = {
     "l": (1.0, 0.35, -0.6, -1.2),
     "r": (1.0, -0.35, 0.6, 1.2),
@@ -116,6 +120,16 @@ class RewardWeights:
                 "RewardWeights need distance + centring <= 1, early_factor <= 1 and distance_scale > 0 "
                 f"so that R stays in [0, 1]; got {self}"
             )
+
+
+def _option(options: dict, name: str, default: float, bounds: tuple[float, float]) -> float:
+    """A numeric reset option (or ``default``), refused unless finite and within ``bounds``."""
+    value = options.get(name, default)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"reset option {name} must be a number, got {value!r}")
+    if not bounds[0] <= float(value) <= bounds[1]:  # NaN fails this too
+        raise ValueError(f"reset option {name} must be finite and in [{bounds[0]:g}, {bounds[1]:g}], got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -234,10 +248,13 @@ class HandoverEnv(gym.Env):
             rng.uniform(-START_HEADING, START_HEADING),
             rng.random(),
         )
-        distance = float(options.get("distance", draws[0]))
-        lateral = float(options.get("lateral", draws[1]))
-        heading = float(options.get("heading", draws[2]))
-        attention = bool(options.get("attention", draws[3] < self.attention_process.stationary))
+        distance = _option(options, "distance", draws[0], RESET_RANGES["distance"])
+        lateral = _option(options, "lateral", draws[1], RESET_RANGES["lateral"])
+        heading = _option(options, "heading", draws[2], RESET_RANGES["heading"])
+        attention = options.get("attention", draws[3] < self.attention_process.stationary)
+        if not isinstance(attention, (bool, np.bool_)):
+            raise ValueError(f"reset option attention must be True or False, got {attention!r}")
+        attention = bool(attention)
 
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
@@ -270,7 +287,7 @@ class HandoverEnv(gym.Env):
         """Apply one action, advance the human and the physics; returns the Gymnasium 5-tuple."""
         if self._success:
             raise RuntimeError("the handover is complete; call reset() before step()")
-        if not self.action_space.contains(action):
+        if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
             raise ValueError(f"action must be an int in [0, {N_ACTIONS}), got {action!r}")
         self._apply(int(action))
         self._advance_human()
@@ -373,9 +390,8 @@ class HandoverEnv(gym.Env):
         )
 
     def set_state(self, snapshot: HandoverSnapshot) -> None:
-        """Restore a snapshot taken by ``get_state`` (of this model)."""
-        if not isinstance(snapshot, HandoverSnapshot) or snapshot.physics.shape != (self._state_size,):
-            raise ValueError("set_state needs a HandoverSnapshot taken from a HandoverEnv by get_state()")
+        """Restore a snapshot taken by ``get_state`` (of this model); a bad snapshot changes nothing."""
+        self._check_snapshot(snapshot)
         mujoco.mj_setState(self.model, self.data, snapshot.physics, self._state_sig)
         self.np_random.bit_generator.state = snapshot.rng_state
         self._attention = snapshot.attention
@@ -410,6 +426,39 @@ class HandoverEnv(gym.Env):
         return out
 
     # -- internals -----------------------------------------------------------------------------------------
+
+    def _check_snapshot(self, snapshot) -> None:
+        """Raise ValueError naming the first bad part of ``snapshot``, before anything is restored."""
+
+        def bad(part: str, why: str) -> ValueError:
+            return ValueError(f"set_state: snapshot.{part} {why}; pass a HandoverSnapshot from get_state()")
+
+        if not isinstance(snapshot, HandoverSnapshot):
+            raise ValueError(f"set_state needs a HandoverSnapshot from get_state(), got {type(snapshot).__name__}")
+        physics = np.asarray(snapshot.physics)
+        if physics.shape != (self._state_size,) or not np.issubdtype(physics.dtype, np.floating):
+            raise bad("physics", f"must be a float array of shape ({self._state_size},), got {physics.shape}")
+        if not np.all(np.isfinite(physics)) or np.abs(physics).max(initial=0.0) > PHYSICS_BOUND:
+            raise bad("physics", f"must be finite and within ±{PHYSICS_BOUND:g}")
+        drift = np.asarray(snapshot.drift)
+        if drift.shape != (3,) or not np.all(np.isfinite(drift)):
+            raise bad("drift", f"must be 3 finite numbers, got shape {drift.shape}")
+        for part in ("attention", "success"):
+            if not isinstance(getattr(snapshot, part), (bool, np.bool_)):
+                raise bad(part, f"must be True or False, got {getattr(snapshot, part)!r}")
+        steps = snapshot.steps
+        if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)) or steps < 0:
+            raise bad("steps", f"must be an int >= 0, got {steps!r}")
+        presented = snapshot.presented
+        if not isinstance(presented, (int, float, np.floating)) or not 0.0 <= presented <= 1.0:
+            raise bad("presented", f"must be a number in [0, 1], got {presented!r}")
+        if snapshot.present_side not in (-1.0, 1.0):
+            raise bad("present_side", f"must be -1.0 or 1.0, got {snapshot.present_side!r}")
+        probe = type(self.np_random.bit_generator)()
+        try:
+            probe.state = snapshot.rng_state
+        except (TypeError, ValueError, KeyError) as error:
+            raise bad("rng_state", f"is not a {type(probe).__name__} state ({error!r})") from None
 
     def _set_joint(self, data: mujoco.MjData, name: str, value: float) -> None:
         data.qpos[self.model.joint(name).qposadr[0]] = value
