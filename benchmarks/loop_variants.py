@@ -44,6 +44,8 @@ VARIANTS: dict[str, dict] = {
     "theta-searched-rf": dict(theta_data="searched", policy="random_forest"),
     "demonstrations": dict(prior="demonstrations"),
     "demonstrations-rf": dict(prior="demonstrations", policy="random_forest"),
+    "balanced": dict(class_weight="balanced"),
+    "balanced-rf": dict(class_weight="balanced", policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 

@@ -16,6 +16,7 @@ VALUES = ("average", "best")
 THETA_ENCODINGS = ("raw", "handover")
 POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 ALGORITHMS = ("pistam", "baseline")
+CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
 
 
@@ -79,6 +80,11 @@ class Config:
     """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification, Sec. V-A, on the
     policy's state encoding, ``pistam.policy``), "gmm-raw" (the GMM on the 36 raw features), or a
     scikit-learn classifier: "random_forest", "hist_gradient_boosting"."""
+    class_weight: str = "none"
+    """How π weighs the labels: "none" (each pair counts once; GMM classification's prior n_c / n, the paper's),
+    or "balanced" (each action's pairs together weigh the same: scikit-learn's ``class_weight="balanced"``,
+    for the GMM a uniform class prior). Closing a hand is one label in 40–60 of a run's data, so an unweighted
+    classifier seldom predicts it even next to the ball (README)."""
     policy_data: str = "searched"
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
     there are any (D0's random labels then shape θ but no longer the policy). With "all", D0's 270 random
@@ -249,5 +255,6 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "value": VALUES,
     "theta_encoding": THETA_ENCODINGS,
     "policy": POLICIES,
+    "class_weight": CLASS_WEIGHTS,
 }
 """String fields and their allowed values."""

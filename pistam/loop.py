@@ -85,6 +85,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         config.policy,
         k_max=config.policy_k_max,
         reg_covar=config.reg_covar,
+        class_weight=None if config.class_weight == "none" else config.class_weight,
         random_state=_seed(config.seed, iteration, 1),
     ).fit(x[rows], y[rows])
     theta = fit_theta(

@@ -43,6 +43,7 @@ _ARRAYS = (
 )
 _PARAMS = ("k_max", "reg_covar", "min_samples_per_component", "encoding")
 ENCODINGS = (None, "handover")
+CLASS_WEIGHTS = (None, "balanced")
 
 
 class GMMPolicy(ClassifierMixin, BaseEstimator):
@@ -60,6 +61,10 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
     encoding : None or "handover"
         None: a mixture over every input feature (the paper's GMM classification). "handover": inputs are
         raw handover states (n, 36), encoded by ``pistam.encoding.encode``; the bits get Bernoulli factors.
+    class_weight : None or "balanced"
+        None: the class prior is the label share n_c / n (GMM classification). "balanced": every class gets
+        the same prior (scikit-learn's ``class_weight="balanced"``, weights n / (C n_c)), so that a rare label
+        (closing the hand happens a few times per episode) wins where its own density is high.
     random_state : int, numpy.random.Generator or None
         Seeds the ``Generator`` from which sklearn's integer seeds are drawn.
         ``None`` uses fresh OS entropy (not reproducible).
@@ -78,11 +83,14 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
     n_features_in_ : int.
     """
 
-    def __init__(self, k_max=3, reg_covar=1e-2, min_samples_per_component=8, encoding=None, random_state=None):
+    def __init__(
+        self, k_max=3, reg_covar=1e-2, min_samples_per_component=8, encoding=None, class_weight=None, random_state=None
+    ):
         self.k_max = k_max
         self.reg_covar = reg_covar
         self.min_samples_per_component = min_samples_per_component
         self.encoding = encoding
+        self.class_weight = class_weight
         self.random_state = random_state
 
     def fit(self, X, y):
@@ -102,6 +110,8 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
             )
         if self.encoding not in ENCODINGS:
             raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
+        if self.class_weight not in CLASS_WEIGHTS:
+            raise ValueError(f"class_weight must be one of {CLASS_WEIGHTS}, got {self.class_weight!r}")
         self.classes_, labels = np.unique(y, return_inverse=True)
         cont, bits = split(X, self.encoding)
         self.bit_log_p_ = bernoulli_log_p(bits, labels, len(self.classes_), smoothing=1.0)  # Laplace
@@ -118,7 +128,10 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         )
         self.weights_, self.means_, self.precisions_cholesky_ = mix[:3]
         self.n_components_, self.n_samples_ = mix[3], mix[4]
-        self.class_log_prior_ = np.log(self.n_samples_ / len(y))
+        if self.class_weight == "balanced":
+            self.class_log_prior_ = np.full(len(self.classes_), -np.log(len(self.classes_)))
+        else:
+            self.class_log_prior_ = np.log(self.n_samples_ / len(y))
         return self
 
     def _joint_log_likelihood(self, X) -> np.ndarray:
@@ -165,6 +178,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         arrays["classes_"] = classes
         arrays.update({key: np.asarray(getattr(self, key)) for key in _PARAMS if key != "encoding"})
         arrays["encoding"] = np.asarray("" if self.encoding is None else self.encoding)
+        arrays["class_weight"] = np.asarray("" if self.class_weight is None else self.class_weight)
         if hasattr(self, "feature_names_in_"):
             arrays["feature_names_in_"] = self.feature_names_in_.astype(str)
         save_npz_atomic(path, arrays)
@@ -183,6 +197,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         try:
             params = {key: data[key].item() for key in _PARAMS}
             params["encoding"] = str(params["encoding"]) or None
+            params["class_weight"] = str(data["class_weight"]) or None if "class_weight" in data else None
             if params["encoding"] not in ENCODINGS:
                 raise ValueError(f"encoding must be one of {ENCODINGS}, got {params['encoding']!r}")
             policy = cls(**params)
@@ -240,20 +255,33 @@ CLASSIFIERS = POLICIES
 scikit-learn ensembles behind the same encoding."""
 
 
-def make_policy(name: str, *, k_max: int = 3, reg_covar: float = 1e-2, random_state: int = 0):
-    """An unfitted classifier π whose ``fit``/``predict`` take raw states ``(n, 36)``."""
-    if name == "gmm":
-        return GMMPolicy(k_max=k_max, reg_covar=reg_covar, encoding="handover", random_state=random_state)
-    if name == "gmm-raw":
-        return GMMPolicy(k_max=k_max, reg_covar=reg_covar, random_state=random_state)
+def make_policy(
+    name: str, *, k_max: int = 3, reg_covar: float = 1e-2, class_weight: str | None = None, random_state: int = 0
+):
+    """An unfitted classifier π whose ``fit``/``predict`` take raw states ``(n, 36)``.
+
+    ``class_weight`` None or "balanced" (``CLASS_WEIGHTS``): see ``GMMPolicy``; the scikit-learn classifiers
+    take it as their own ``class_weight``.
+    """
+    if class_weight not in CLASS_WEIGHTS:
+        raise ValueError(f"class_weight must be one of {CLASS_WEIGHTS}, got {class_weight!r}")
+    if name in ("gmm", "gmm-raw"):
+        encoding = "handover" if name == "gmm" else None
+        return GMMPolicy(
+            k_max=k_max, reg_covar=reg_covar, encoding=encoding, class_weight=class_weight, random_state=random_state
+        )
     if name == "random_forest":
         from sklearn.ensemble import RandomForestClassifier
 
-        classifier = RandomForestClassifier(n_estimators=100, min_samples_leaf=2, random_state=random_state)
+        classifier = RandomForestClassifier(
+            n_estimators=100, min_samples_leaf=2, class_weight=class_weight, random_state=random_state
+        )
     elif name == "hist_gradient_boosting":
         from sklearn.ensemble import HistGradientBoostingClassifier
 
-        classifier = HistGradientBoostingClassifier(max_iter=100, learning_rate=0.1, random_state=random_state)
+        classifier = HistGradientBoostingClassifier(
+            max_iter=100, learning_rate=0.1, class_weight=class_weight, random_state=random_state
+        )
     else:
         raise ValueError(f"policy must be one of {CLASSIFIERS}, got {name!r}")
     from sklearn.pipeline import Pipeline
