@@ -82,6 +82,18 @@ def test_same_seed_same_episode():
         assert np.array_equal(ra[0], rb[0]) and ra[1] == rb[1]
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_the_observation_describes_the_saved_state(seed):
+    """Restoring the snapshot taken after a step gives back that step's observation, bit for bit."""
+    env = HandoverEnv()
+    env.reset(seed=seed)
+    for a in np.random.default_rng(seed).integers(N_ACTIONS, size=12):
+        obs, *_ = env.step(int(a))
+        snapshot = env.get_state()
+        env.set_state(snapshot)
+        assert np.array_equal(env.features(), obs)
+
+
 @pytest.mark.parametrize("action", range(N_ACTIONS))
 def test_restore_then_step_is_bit_identical(action):
     env = HandoverEnv()
