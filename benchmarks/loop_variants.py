@@ -5,7 +5,7 @@ more); each runs π-STAM and the baseline (no recordings, figures or ladder) in 
 ``--out/<variant>/``, and the table of every variant's ``iterations.parquet`` is printed and written to
 ``--out/variants.parquet``. The numbers quoted in the README come from this script.
 
-    python benchmarks/loop_variants.py --variants default,paper --workers 2 [--out data/runs/variants]
+    python benchmarks/loop_variants.py --variants default,paper --workers 2 [--seeds 0,1,2] [--out data/runs/variants]
 """
 
 from __future__ import annotations
@@ -50,10 +50,13 @@ VARIANTS: dict[str, dict] = {
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 
 
-def run_variant(name: str, overrides: dict, out: Path, algorithms: tuple[str, ...]) -> pd.DataFrame:
-    config = Config(record=False, algorithms=algorithms).replace(**overrides)
-    experiment = reproduce(config, out / name, figures=False, progress=False, ladder=False)
-    return experiment.tables["iterations"].assign(variant=name)
+def run_variant(name: str, overrides: dict, out: Path, algorithms: tuple[str, ...], seed: int) -> pd.DataFrame:
+    config = Config(record=False, algorithms=algorithms, seed=seed).replace(**overrides)
+    folder = out / (name if seed == 0 else f"{name}-seed{seed}")
+    experiment = reproduce(config, folder, figures=False, progress=False, ladder=False, overwrite=True)
+    trials = experiment.tables["trials"].groupby(["algorithm", "iteration"])["success"].sum().rename("handovers")
+    table = experiment.tables["iterations"].join(trials, on=["algorithm", "iteration"])
+    return table.assign(variant=name, seed=seed)
 
 
 def main() -> None:
@@ -62,6 +65,7 @@ def main() -> None:
     parser.add_argument("--set", help="one more variant 'custom': comma-separated field=JSON value pairs")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--algorithms", default="pistam,baseline", help="comma-separated: pistam and/or baseline")
+    parser.add_argument("--seeds", default="0", help="comma-separated root seeds; each variant runs with each")
     parser.add_argument("--out", default="data/runs/variants")
     args = parser.parse_args()
     chosen = {name: VARIANTS[name] for name in args.variants.split(",") if name}
@@ -69,12 +73,24 @@ def main() -> None:
         chosen["custom"] = {k: json.loads(v) for k, v in (pair.split("=", 1) for pair in args.set.split(","))}
     out = Path(args.out)
     algorithms = tuple(args.algorithms.split(","))
-    frames = Parallel(n_jobs=args.workers)(delayed(run_variant)(n, o, out, algorithms) for n, o in chosen.items())
+    seeds = [int(s) for s in args.seeds.split(",")]
+    jobs = [delayed(run_variant)(n, o, out, algorithms, seed) for seed in seeds for n, o in chosen.items()]
+    frames = Parallel(n_jobs=args.workers)(jobs)
     table = pd.concat(frames, ignore_index=True)
     out.mkdir(parents=True, exist_ok=True)
     table.to_parquet(out / "variants.parquet", index=False)
-    columns = ["variant", "algorithm", "iteration", "reward_mean", "success_rate", "expanded", "iteration_seconds"]
+    columns = ["variant", "seed", "algorithm", "iteration", "reward_mean", "handovers", "expanded", "iteration_seconds"]
     print(table[columns].to_string(index=False, float_format="%.3f"))
+    last = table[table["iteration"] == table["iteration"].max()]
+    summary = last.groupby(["variant", "algorithm"]).agg(
+        seeds=("seed", "nunique"),
+        reward_mean=("reward_mean", "mean"),
+        reward_sd=("reward_mean", "std"),
+        handovers_mean=("handovers", "mean"),
+        handovers_min=("handovers", "min"),
+    )
+    print("final iteration over seeds:")
+    print(summary.to_string(float_format="%.3f"))
 
 
 if __name__ == "__main__":

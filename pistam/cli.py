@@ -5,6 +5,7 @@
 - ``pistam evaluate`` — the reference ladder (random, stand-still, scripted, UCT as the controller) and every
   saved π_i of a run folder, on the run's trial seeds; writes ``ladder.parquet``.
 - ``pistam report RUN`` — a run's results as the README's markdown tables.
+- ``pistam screenshot RECORDING.rrd OUT.png`` — a recording in a headless Rerun viewer, saved as a PNG.
 - ``pistam demo`` — one scripted handover episode.
 """
 
@@ -171,6 +172,15 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _screenshot(args: argparse.Namespace) -> int:
+    from pistam.viewer import parse_time, screenshot
+
+    time_point = parse_time(args.time) if args.time else None
+    out = screenshot(args.recording, args.out, view=args.view, time_point=time_point, window=args.window)
+    print(f"screenshot: {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from pistam.config import POLICIES
 
@@ -209,6 +219,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="print a reproduce run's results as the README's markdown tables")
     rep.add_argument("run", help="a run folder written by pistam reproduce")
     rep.set_defaults(func=_report)
+    shot = sub.add_parser("screenshot", help="a PNG of a recording in a headless Rerun viewer (default blueprint)")
+    shot.add_argument("recording", help="an .rrd file")
+    shot.add_argument("out", help="the .png to write")
+    shot.add_argument("--view", help="only this view of the blueprint (by name, e.g. scene or 'paper B-F')")
+    shot.add_argument("--time", help="TIMELINE=VALUE, e.g. episode_step=20 (default: where the viewer opens)")
+    shot.add_argument("--window", default="1920x1080", help="viewer window size, WIDTHxHEIGHT")
+    shot.set_defaults(func=_screenshot)
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=_demo)

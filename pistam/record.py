@@ -84,8 +84,20 @@ def recording_id(config: Any, algorithm: str) -> str:
     return f"{algorithm}-seed{config.seed}-{digest}"
 
 
+PAPER_HEATMAPS = ("B-F", "H-R", "H-U")
+"""The three actions of the paper's heat-map statements (Sec. V-B), shown full size in their own tab."""
+SCENE_EYE = {"position": (-0.9, -1.9, 1.3), "look_target": (-0.25, 0.0, 0.30)}
+"""The 3D view's default camera (m, world frame, ball at (0, 0, 0.56)): from the robot's front-right, above,
+framing the robot, the human and the start region Δ (0.45–0.60 m in front of the ball)."""
+
+
 def default_blueprint(action_names=ACTION_NAMES) -> rrb.Blueprint:
-    """The layout embedded in every recording: scene, cameras, time series, masks, heat-maps."""
+    """The layout embedded in every recording: scene, cameras, time series, masks, heat-maps.
+
+    Each time-series view holds one kind of quantity (rewards and success rate in [0, 1]; expansions; data
+    set size; simulated steps). The trial rewards are on the ``episode_step`` timeline (pick it in the time
+    panel), everything else of the results on ``iteration``.
+    """
     scene = rrb.Spatial3DView(
         name="scene",
         origin="/",
@@ -93,32 +105,50 @@ def default_blueprint(action_names=ACTION_NAMES) -> rrb.Blueprint:
             "+ /world/**",
             "- /world/heatmaps/**",
             "+ /world/heatmaps/B-F",
+            "- /world/cameras/**",
             "+ /rollin/**",
             "+ /search/tree/**",
             "+ /search/chosen",
             "+ /eval/**",
         ],
+        eye_controls=rrb.EyeControls3D(**SCENE_EYE),
     )
     cameras = rrb.Horizontal(*(rrb.Spatial2DView(name=c, origin=f"/world/cameras/{c}") for c in CAMERAS))
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftBottom)
     series = rrb.Tabs(
-        rrb.TimeSeriesView(name="results", origin="/results"),
-        rrb.TimeSeriesView(name="search", origin="/search/stats"),
-        rrb.TimeSeriesView(name="roll-in reward", origin="/rollin/reward"),
-        rrb.TimeSeriesView(name="trial rewards", origin="/eval", contents="+ /eval/**/reward"),
+        rrb.TimeSeriesView(
+            name="reward and success",
+            origin="/results",
+            contents=["+ /results/reward", "+ /results/success_rate"],
+            plot_legend=legend,
+        ),
+        rrb.TimeSeriesView(name="expansions", origin="/results/expanded", plot_legend=legend),
+        rrb.TimeSeriesView(name="dataset size", origin="/results/dataset_size", plot_legend=legend),
+        rrb.TimeSeriesView(name="simulated steps", origin="/results/rollout_steps", plot_legend=legend),
+        rrb.TimeSeriesView(name="search", origin="/search/stats", plot_legend=legend),
+        rrb.TimeSeriesView(name="roll-in reward", origin="/rollin/reward", plot_legend=legend),
+        rrb.TimeSeriesView(name="trial rewards", origin="/eval", plot_legend=legend),
     )
     bars = rrb.Tabs(
         rrb.BarChartView(name="log f - log λ", origin="/search/levels/log_f"),
         rrb.BarChartView(name="legal reason", origin="/search/levels/reason"),
         rrb.BarChartView(name="V(T(s, a))", origin="/search/levels/values"),
     )
-    heat = rrb.Grid(*(rrb.Spatial2DView(name=a, origin=f"/heatmaps/{a}", contents="$origin") for a in action_names))
+
+    def heatmap(action: str, prefix: str = "") -> rrb.Spatial2DView:
+        return rrb.Spatial2DView(name=f"{prefix}{action}", origin=f"/heatmaps/{action}", contents="$origin")
+
+    heat = rrb.Tabs(
+        rrb.Horizontal(*(heatmap(a, "paper ") for a in PAPER_HEATMAPS), name="paper heat-maps"),
+        rrb.Grid(*(heatmap(a) for a in action_names), name="all 27 heat-maps"),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(scene, cameras, row_shares=[3, 1]),
             rrb.Vertical(series, bars, heat, row_shares=[1, 1, 2]),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(state="expanded"),
+        rrb.TimePanel(state="expanded", timeline="iteration"),
         collapse_panels=False,
     )
 

@@ -127,7 +127,7 @@ def log_search(obs: RerunObserver, *, iteration: int, t: int, result: SearchResu
         here = _points3(np.stack([lvl.root_features, lvl.next_features]), ball_xy)[:, 0]
         rec.log(
             "search/chosen",
-            rr.Points3D(here[1:], radii=0.02, colors=[220, 40, 200], labels=[ACTION_NAMES[a]]),
+            rr.Points3D(here[1:], radii=0.02, colors=[220, 40, 200], labels=[ACTION_NAMES[a]], show_labels=False),
             rr.LineStrips3D([here], radii=0.006, colors=[220, 40, 200]),
             rr.TextLog(f"h={lvl.level}: a*={ACTION_NAMES[a]} V={lvl.root_values[a]:.4f} n={int(lvl.root_counts[a])}"),
             rr.AnyValues(action=a, counts=np.asarray(lvl.root_counts, dtype=np.int64)),

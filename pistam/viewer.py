@@ -1,0 +1,127 @@
+"""A headless Rerun viewer for checks and screenshots: open a recording, wait until it settles, look at it.
+
+``headless_viewer()`` starts ``rerun --headless`` (software Vulkan, e.g. Debian's ``mesa-vulkan-drivers``, is
+enough) on a free port and yields a connected ``rerun.experimental.ViewerClient``; the viewer process is
+stopped by its PID on exit. ``open_settled`` opens a file and waits until nothing is loading and the views'
+reports stop changing; ``screenshot`` does both and saves a PNG (``pistam screenshot``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+WINDOW = "1920x1080"
+
+
+class ViewerUnavailable(RuntimeError):
+    """The headless viewer could not start here (no Vulkan driver, or no viewer binary)."""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextlib.contextmanager
+def headless_viewer(*, window: str = WINDOW, timeout: float = 60.0) -> Iterator:
+    """A connected ``ViewerClient`` of a new headless viewer (``window`` as WIDTHxHEIGHT)."""
+    import rerun.experimental as rre
+
+    port = _free_port()
+    command = [sys.executable, "-m", "rerun", "--headless", "--port", str(port), "--window-size", window]
+    # its own process group: ``python -m rerun`` starts the viewer binary as a child, and both must stop
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            if process.poll() is not None:
+                error = process.stderr.read().decode(errors="replace")[-800:]
+                raise ViewerUnavailable(f"the headless Rerun viewer exited ({process.returncode}): {error}")
+            try:
+                client = rre.ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
+                client.get_state()
+                break
+            except Exception as error:  # not listening yet
+                if time.monotonic() > deadline:
+                    message = f"the headless Rerun viewer did not answer in {timeout:.0f} s: {error}"
+                    raise ViewerUnavailable(message) from None
+                time.sleep(0.25)
+        yield client
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=30)
+        process.stderr.close()
+
+
+def open_settled(client, path: str | Path, *, timeout: float = 120.0, quiet: float = 2.0):
+    """Open ``path`` and return the viewer's state once nothing loads and the views' reports are unchanged for
+    ``quiet`` seconds."""
+    client.open(str(Path(path).resolve()))
+    deadline, last, since = time.monotonic() + timeout, None, time.monotonic()
+    while time.monotonic() < deadline:
+        state = client.get_state()
+        if state.recordings and not state.loading:
+            key = sorted((v.view_id, tuple((r.severity, r.summary) for r in v.reports)) for v in state.views)
+            if key != last:
+                last, since = key, time.monotonic()
+            elif time.monotonic() - since >= quiet:
+                return state
+        time.sleep(0.25)
+    raise TimeoutError(f"{path} was still loading in the viewer after {timeout:.0f} s")
+
+
+def parse_time(text: str) -> tuple[str, int]:
+    """``TIMELINE=VALUE`` (a sequence index) as ``(timeline, value)``."""
+    name, sep, value = text.partition("=")
+    if not sep or not name or not value.lstrip("-").isdigit():
+        raise ValueError(f"--time must be TIMELINE=INTEGER (e.g. episode_step=20), got {text!r}")
+    return name, int(value)
+
+
+def screenshot(
+    recording: str | Path,
+    out: str | Path,
+    *,
+    view: str | None = None,
+    time_point: tuple[str, int] | None = None,
+    window: str = WINDOW,
+) -> Path:
+    """Save a PNG of ``recording`` in the headless viewer: the whole window, or the view named ``view``;
+    at ``time_point`` = (timeline, sequence) when given."""
+    recording, out = Path(recording), Path(out)
+    if not recording.is_file():
+        raise ValueError(f"recording {recording} does not exist")
+    if out.suffix.lower() != ".png":
+        raise ValueError(f"the screenshot must be a .png file, got {out}")
+    with headless_viewer(window=window) as client:
+        state = open_settled(client, recording)
+        view_id = None
+        if view is not None:
+            named = {v.name: v.view_id for v in state.views}
+            if view not in named:
+                raise ValueError(f"no view named {view!r} in {recording}; the views: {sorted(named)}")
+            view_id = named[view]
+        if time_point is not None:
+            timelines = {t.name for r in state.recordings for t in r.timelines}
+            if time_point[0] not in timelines:
+                raise ValueError(f"no timeline {time_point[0]!r} in {recording}; the timelines: {sorted(timelines)}")
+            client.set_time(time_point[0], sequence=time_point[1])
+            time.sleep(2.0)  # let the viewer fetch and paint that time
+        out.parent.mkdir(parents=True, exist_ok=True)
+        partial = out.with_name(f".{out.stem}.partial.png")  # the viewer picks the format from the suffix
+        try:
+            client.save_screenshot(str(partial.resolve()), view_id=view_id)
+            os.replace(partial, out)
+        finally:
+            partial.unlink(missing_ok=True)
+    return out
