@@ -46,6 +46,8 @@ VARIANTS: dict[str, dict] = {
     "demonstrations-rf": dict(prior="demonstrations", policy="random_forest"),
     "balanced": dict(class_weight="balanced"),
     "balanced-rf": dict(class_weight="balanced", policy="random_forest"),
+    "tolerance": dict(label_tolerance=0.01),
+    "tolerance-rf": dict(label_tolerance=0.01, policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 

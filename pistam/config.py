@@ -56,6 +56,11 @@ class Config:
     greedily, the paper's "policy-guided UCT" future work). Measured in the README: random rollouts close a
     hand about one step in five (halving R), so their values are noise next to the 0.005–0.05 differences
     between sibling actions, and UCT as the controller completes no handover; null rollouts complete them."""
+    label_tolerance: float = 0.0
+    """Near-ties of the final choice a*_h: among the legal actions whose value is within this of the best, UCT
+    takes the one π_{i-1} finds most probable (0: the best, the first of exact ties). Sibling values differ by
+    0.005–0.05, so labels of nearby states scatter over equivalent actions; preferring π_{i-1}'s keeps them
+    consistent. Needs ``value`` "best" and ``final_exploration`` 0 (the defaults); the paper has no such rule."""
     rho: float = 0.5
     """ρ of the state comparison, in units of one action step per feature (pistam.similarity)."""
     d0_per_action: int = 10
@@ -239,6 +244,7 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
 _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "epsilon": (0.0, 1.0),
     "exploration": (0.0, 100.0),
+    "label_tolerance": (0.0, 1.0),
     "final_exploration": (0.0, 100.0),
     "rho": (0.0, 1_000.0),
     "reg_covar": (0.0, 100.0),

@@ -139,6 +139,18 @@ def rollout_function(config: Config, policy=None):
     return lambda features: NULL_ACTION
 
 
+def preference_function(policy):
+    """(A,) probabilities of π_{i-1} at a state, every action (0 for labels π has not seen)."""
+    classes = np.asarray(policy.classes_, dtype=np.int64)
+
+    def prefer(features: np.ndarray) -> np.ndarray:
+        scores = np.zeros(N_ACTIONS)
+        scores[classes] = policy.predict_proba(features[None, :])[0]
+        return scores
+
+    return prefer
+
+
 def search_state(
     sim: HandoverSimulator,
     config: Config,
@@ -154,7 +166,8 @@ def search_state(
 
     One Generator serves the search and the ε-legalisation of Eq. 2, so the result depends only on
     (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
-    ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``.
+    ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``, and breaks near-ties of the
+    final choice when ``config.label_tolerance`` > 0.
     """
     rng = search_rng(config.seed, iteration, t)
     return search(
@@ -171,6 +184,8 @@ def search_state(
         backup=config.backup,
         value=config.value,
         record_trace=record_trace,
+        prefer=None if policy is None or config.label_tolerance == 0 else preference_function(policy),
+        tolerance=config.label_tolerance,
     )
 
 

@@ -376,6 +376,8 @@ def search(
     backup: str = "final",
     value: str = "average",
     record_trace: bool = False,
+    prefer: Callable[[np.ndarray], np.ndarray] | None = None,
+    tolerance: float = 0.0,
 ) -> SearchResult:
     """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1).
 
@@ -403,6 +405,9 @@ def search(
             ``final_exploration == 0`` a*_h is then the first of exactly tied actions (the same state gets
             the same label whatever the seed).
         record_trace: keep a LevelTrace per level (features, legal sets, rollouts).
+        prefer: features (D,) → (A,) scores (e.g. π_{i-1}'s probabilities). With ``value == "best"`` and
+            ``final_exploration == 0``, a*_h is then the preferred action among the legal ones whose value is
+            within ``tolerance`` of the best (ties to the first); ``tolerance`` 0 or no ``prefer``: the best.
 
     Returns:
         SearchResult with D_new = (states (h, D), actions (h,)), h ≤ H.
@@ -418,6 +423,8 @@ def search(
         raise ValueError(f"backup must be one of {BACKUPS}, got {backup!r}")
     if value not in VALUES:
         raise ValueError(f"value must be one of {VALUES}, got {value!r}")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be finite and >= 0, got {tolerance!r}")
     c_final = c if final_exploration is None else float(final_exploration)
     if not (math.isfinite(c_final) and c_final >= 0):
         raise ValueError(f"final_exploration must be finite and >= 0, got {final_exploration!r}")
@@ -449,6 +456,9 @@ def search(
         root = tree.nodes[0]
         if value == "best" and c_final == 0:  # the best window found; exact ties go to the first action
             best = int(root_idx[np.argmax(root.best[root_idx])])
+            if prefer is not None and tolerance > 0:  # near-ties go to the preferred action
+                near = root_idx[root.best[root_idx] >= root.best[best] - tolerance]
+                best = int(near[np.argmax(np.asarray(prefer(root_x))[near])])
         else:
             best = _ucb_choice(root.n, root.w, root_idx, c_final, rng, root.best if value == "best" else None)  # Eq. 1
         sim.set_state(root_snap)

@@ -141,6 +141,25 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
         Config(policy_data="demonstrations")
 
 
+def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_balances_pi():
+    from pistam.loop import fit_models
+
+    rng = np.random.default_rng(0)
+    frame = pd.DataFrame(rng.normal(size=(90, len(FEATURE_NAMES))), columns=list(FEATURE_NAMES))
+    frame["action"] = np.r_[np.zeros(30, int), np.ones(40, int), np.full(20, 2)]
+    frame["source"] = ["d0"] * 30 + ["uct"] * 60
+    _, theta_all = fit_models(frame, Config(theta_data="all"), 1)
+    _, theta_searched = fit_models(frame, Config(theta_data="searched"), 1)
+    assert theta_all.n_samples[:3].tolist() == [30, 40, 20]
+    assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
+    plain, _ = fit_models(frame, Config(), 1)
+    balanced, _ = fit_models(frame, Config(class_weight="balanced"), 1)
+    np.testing.assert_allclose(np.exp(plain.class_log_prior_), [40 / 60, 20 / 60])
+    np.testing.assert_allclose(np.exp(balanced.class_log_prior_), [0.5, 0.5])
+    forest, _ = fit_models(frame, Config(class_weight="balanced", policy="random_forest"), 1)
+    assert forest.named_steps["classify"].class_weight == "balanced"
+
+
 def test_every_rollin_searches_its_steps_and_each_search_has_its_own_seed():
     from pistam.loop import run
 

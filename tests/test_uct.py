@@ -356,3 +356,25 @@ def test_best_value_is_the_best_window_through_the_edge():
     assert values["average"][1] < 1.0
     with pytest.raises(ValueError, match="value must be one of"):
         search(GridWalk(), all_legal, search_rng(0, 1, 1), horizon=1, scale=SCALE, rho=0.5, value="max")
+
+
+def test_near_ties_of_the_final_choice_go_to_the_preferred_action():
+    """Goal at (2, 2): +x and +y tie exactly. The first of the tie wins unless a preference (π_{i-1}) is given
+    with a tolerance; an action worse than the tolerance (stay) is never taken for its preference."""
+
+    def choose(prefer=None, tolerance=0.0):
+        result = search(
+            GridWalk(goal=(2, 2)), all_legal, search_rng(0, 1, 1), horizon=2, exploration=0.3,
+            simulations_per_legal=4, scale=SCALE, rho=0.5, final_exploration=0.0, value="best",
+            backup="mean", prefer=prefer, tolerance=tolerance,
+        )  # fmt: skip
+        return int(result.actions[0])
+
+    likes_y = lambda x: np.array([0.0, 0.1, 0.0, 0.9, 0.0])  # noqa: E731
+    likes_stay = lambda x: np.array([1.0, 0.0, 0.0, 0.0, 0.0])  # noqa: E731
+    assert choose() == 1
+    assert choose(likes_y) == 1  # no tolerance: the preference is not asked
+    assert choose(likes_y, tolerance=0.01) == 3
+    assert choose(likes_stay, tolerance=0.01) == 1
+    with pytest.raises(ValueError, match="tolerance must be finite and >= 0"):
+        choose(likes_y, tolerance=-1.0)
