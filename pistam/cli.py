@@ -203,7 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
         p.add_argument("--no-ladder", action="store_true", help="do not evaluate the reference ladder")
-        p.add_argument("--workers", type=int, help="processes for the ladder's trials (default: all cores)")
+        p.add_argument("--workers", type=int, help="processes for the searches and the ladder (default: all cores)")
         p.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
         p.add_argument("--overwrite", action="store_true", help="replace whatever run --out holds")
         if name == "train":

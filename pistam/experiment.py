@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,8 +46,9 @@ def reproduce(
 ) -> Experiment:
     """Run every algorithm of ``config`` and write ``config.json``, the tables (parquet), figures and ``.rrd``.
 
-    With ``ladder`` the reference ladder and every saved π_i are evaluated (``pistam.ladder``, on ``workers``
-    processes) into ``ladder.parquet``, and the rewards figure draws the references.
+    ``workers`` processes (default: all cores) run each iteration's searches and, with ``ladder``, the
+    reference ladder and every saved π_i (``pistam.ladder``, into ``ladder.parquet``; the rewards figure draws
+    the references). Every result but the wall-clock columns is the same for any number of workers.
 
     Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations,ladder}.parquet``, ``figures/*.png``,
     ``<algorithm>/iteration_XX/{dataset.parquet,theta.npz,policy.npz}``; recordings go to
@@ -94,6 +96,7 @@ def reproduce(
                 completed=completed,
                 saved=lambda i, a=algorithm: folder.mark(a, i),
                 should_stop=should_stop,
+                workers=workers or os.cpu_count() or 1,
             )
         except RunStopped:
             folder.finish("interrupted")

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
 from pistam import artifacts
@@ -200,19 +201,21 @@ def improve(
     observer: Observer,
     progress: bool = False,
     should_stop: Callable[[], bool] | None = None,
+    workers: int = 1,
 ) -> tuple[pd.DataFrame, list]:
     """Lines 1–3 of Algorithm 1 for one iteration: roll in π̃_{i-1}, search at every s_t, aggregate.
 
     ``config.rollins`` roll-ins of T steps each, from their own s_0 ~ Δ (the first from the seed Algorithm 1's
-    single roll-in has always used); t counts on across them, so every search keeps its own
-    ``search_rng(seed, i, t)``. Returns the aggregated dataset and one statistics row per search.
-    ``should_stop`` is asked after every search; when it says so, ``RunStopped`` is raised.
+    single roll-in has always used); t counts on across them. The roll-in depends only on π_{i-1} (a search
+    leaves the env as it found it), so all of it runs first; then the searches, each from its s_t's snapshot
+    with its own ``search_rng(seed, i, t)``, in this process or on ``workers`` processes (the same results);
+    then D is aggregated in t order. Returns the aggregated dataset and one statistics row per search.
+    ``should_stop`` is asked after every batch of searches; when it says so, ``RunStopped`` is raised.
     """
-    i, sim = iteration, HandoverSimulator(env)
+    i = iteration
     rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
-    rows = []
-    total = config.rollin_steps * config.rollins
-    for t in tqdm(range(1, total + 1), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress):
+    starts = []
+    for t in range(1, config.rollin_steps * config.rollins + 1):
         if (t - 1) % config.rollin_steps == 0:
             k = (t - 1) // config.rollin_steps
             obs, _ = env.reset(seed=_seed(config.seed, i, 0) if k == 0 else _seed(config.seed, i, 0, k))
@@ -222,24 +225,95 @@ def improve(
         observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
             obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
-        result = search_state(
-            sim, config, algorithm, theta, iteration=i, t=t, policy=policy, record_trace=observer.wants_trace
-        )
-        observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
-        rows.append(_search_row(algorithm, i, t, result))
-        new = pairs_to_frame(
-            result.states,
-            result.actions,
-            FEATURE_NAMES,
-            source="uct",
-            iteration=i,
-            t=t,
-            h=np.arange(1, len(result.actions) + 1),
-        )
-        dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
-        if should_stop is not None and should_stop():
-            raise RunStopped(algorithm, i)
+        starts.append((t, env.get_state()))
+    task = SearchTask(config, algorithm, theta, policy, i, observer.wants_trace)
+    batch = max(1, workers) * SEARCH_CHUNK
+    rows = []
+    with tqdm(total=len(starts), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress) as bar:
+        for lo in range(0, len(starts), batch):
+            part = starts[lo : lo + batch]
+            for (t, snapshot), result in zip(part, search_all(task, part, workers), strict=True):
+                env.set_state(snapshot)  # the observer sees the env at s_t, as the search did
+                observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
+                rows.append(_search_row(algorithm, i, t, result))
+                new = pairs_to_frame(
+                    result.states,
+                    result.actions,
+                    FEATURE_NAMES,
+                    source="uct",
+                    iteration=i,
+                    t=t,
+                    h=np.arange(1, len(result.actions) + 1),
+                )
+                dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+            bar.update(len(part))
+            if should_stop is not None and should_stop():
+                raise RunStopped(algorithm, i)
     return dataset, rows
+
+
+SEARCH_CHUNK = 15
+"""Searches per task sent to a worker (a batch is ``workers`` tasks; the stop request is checked between
+batches)."""
+
+
+@dataclass(frozen=True)
+class SearchTask:
+    """What every search of one iteration shares: the settings, θ_{i-1}, π_{i-1}, i, and whether to trace."""
+
+    config: Config
+    algorithm: str
+    theta: Theta | None
+    policy: object
+    iteration: int
+    record_trace: bool
+
+
+_ENVS: dict[tuple, HandoverEnv] = {}
+
+
+def _search_env(config: Config) -> HandoverEnv:
+    """This process's env for searches (built once per world setting, reused by every task)."""
+    key = (config.max_steps, config.present_reach)
+    if key not in _ENVS:
+        _ENVS[key] = config.make_env()
+    return _ENVS[key]
+
+
+def _search_chunk(task: SearchTask, starts: list) -> list[SearchResult]:
+    env = _search_env(task.config)
+    sim = HandoverSimulator(env)
+    results = []
+    for t, snapshot in starts:
+        env.set_state(snapshot)
+        results.append(
+            search_state(
+                sim,
+                task.config,
+                task.algorithm,
+                task.theta,
+                iteration=task.iteration,
+                t=t,
+                policy=task.policy,
+                record_trace=task.record_trace,
+            )
+        )
+    return results
+
+
+def search_all(task: SearchTask, starts: list, workers: int = 1) -> list[SearchResult]:
+    """UCT at every ``(t, snapshot)`` of ``starts``, in order; on ``workers`` loky processes when > 1.
+
+    Each search depends only on its snapshot and (seed, i, t), so the results are the same for any number of
+    workers (``tests/test_parallel.py``).
+    """
+    chunks = [starts[k : k + SEARCH_CHUNK] for k in range(0, len(starts), SEARCH_CHUNK)]
+    if workers <= 1 or len(chunks) <= 1:
+        return [r for chunk in chunks for r in _search_chunk(task, chunk)]
+    done = Parallel(n_jobs=min(workers, len(chunks)), backend="loky")(
+        delayed(_search_chunk)(task, chunk) for chunk in chunks
+    )
+    return [r for chunk in done for r in chunk]
 
 
 class RunStopped(Exception):
@@ -261,6 +335,7 @@ def run(
     completed: int = 0,
     saved: Callable[[int], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    workers: int = 1,
 ) -> RunResult:
     """Algorithm 1 with ``algorithm="pistam"`` (legal actions from θ, Eq. 2) or ``"baseline"`` (all legal).
 
@@ -269,7 +344,8 @@ def run(
     ``out_dir/algorithm/iteration_XX/``, then ``saved(i)`` is called. ``completed`` > 0 continues a run whose
     iterations 0…completed−1 are there: it starts from their files and gives the result of an uninterrupted
     run. ``should_stop`` is asked after every search and before every iteration; if it says so, the observer
-    gets ``run_stopped`` and ``RunStopped`` is raised.
+    gets ``run_stopped`` and ``RunStopped`` is raised. ``workers`` processes run each iteration's searches
+    (``improve``); every result is the same for any number.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
@@ -295,7 +371,7 @@ def run(
             if should_stop is not None and should_stop():
                 raise RunStopped(algorithm, i)
             policy, theta, dataset, rows = _iteration(
-                env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds
+                env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds, workers
             )
             if folder is not None:
                 artifacts.write_iteration(
@@ -332,14 +408,14 @@ def run(
     )
 
 
-def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds):
+def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, seeds, workers):
     """One iteration i of Algorithm 1 (i = 0: the fit on D0): π_i, θ_i, D, and its table rows."""
     observer.iteration_started(algorithm=algorithm, iteration=i)
     started = time.perf_counter()
     iteration_searches = []
     if i > 0:
         dataset, iteration_searches = improve(
-            env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop
+            env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, workers
         )
     searched = time.perf_counter()
     policy, theta = fit_models(dataset, config, i)
@@ -348,7 +424,7 @@ def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, prog
     results = evaluate(
         env,
         greedy(policy),
-        seeds=trial_seeds,
+        seeds=seeds,
         steps=config.trial_steps,
         observer=observer,
         algorithm=algorithm,
