@@ -7,6 +7,7 @@ Nothing is ever pickled: datasets and tables are parquet, θ and the policy plai
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -29,9 +30,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     try:
         yield Path(tmp)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as error:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(error, OSError) and error.errno == errno.ENOSPC:
+            message = f"no space left on device writing {path} (what was there is unchanged)"
+            raise OSError(errno.ENOSPC, message) from None
         raise
 
 

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from pistam.aggregation import aggregate, pairs_to_frame
@@ -300,3 +301,20 @@ def test_a_config_error_reaches_the_user_before_any_file_is_written(tmp_path, ca
     assert main(["reproduce", "--config", str(config), "--out", str(tmp_path / "run")]) == 2
     assert "reg_covar" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_a_full_disk_gets_a_clear_error_and_leaves_the_previous_file(tmp_path, monkeypatch):
+    import errno
+
+    from pistam import artifacts
+
+    target = tmp_path / "table.parquet"
+    artifacts.write_text("before", target)
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pd.DataFrame, "to_parquet", full)
+    with pytest.raises(OSError, match=f"no space left on device writing {target}"):
+        artifacts.write_parquet(pd.DataFrame({"a": [1]}), target)
+    assert target.read_text() == "before" and sorted(p.name for p in tmp_path.iterdir()) == ["table.parquet"]
