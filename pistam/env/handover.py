@@ -292,9 +292,11 @@ class HandoverEnv(gym.Env):
         self._apply(int(action))
         self._advance_human()
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
-        # mj_step leaves positions one substep behind qpos; recompute them so that the observation describes
-        # the state get_state saves (set_state runs the same mj_forward). The next step is unchanged by it.
-        mujoco.mj_forward(self.model, self.data)
+        # mj_step leaves positions one substep behind qpos; recompute them (kinematics and camera poses, all
+        # that the features read) so that the observation describes the state get_state saves, exactly as
+        # set_state's mj_forward computes them. The next step is unchanged by it.
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
         self._steps += 1
         closed = self.hands_closed()
         around = self._reader.grasp_distances(self.data) < GRASP_RADIUS
