@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: reproduce test lint
 reproduce: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce
+	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce --overwrite
 
 test: $(STAMP)
 	MUJOCO_GL=egl PISTAM_FAST=1 $(VENV)/bin/python -m pytest -q

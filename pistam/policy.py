@@ -61,10 +61,11 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
     encoding : None or "handover"
         None: a mixture over every input feature (the paper's GMM classification). "handover": inputs are
         raw handover states (n, 36), encoded by ``pistam.encoding.encode``; the bits get Bernoulli factors.
-    class_weight : None or "balanced"
+    class_weight : None, "balanced" or dict label → weight
         None: the class prior is the label share n_c / n (GMM classification). "balanced": every class gets
         the same prior (scikit-learn's ``class_weight="balanced"``, weights n / (C n_c)), so that a rare label
-        (closing the hand happens a few times per episode) wins where its own density is high.
+        (closing the hand happens a few times per episode) wins where its own density is high. A dict w:
+        prior ∝ w_c · n_c. Saved policies keep the resulting prior (``class_log_prior_``).
     random_state : int, numpy.random.Generator or None
         Seeds the ``Generator`` from which sklearn's integer seeds are drawn.
         ``None`` uses fresh OS entropy (not reproducible).
@@ -110,8 +111,10 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
             )
         if self.encoding not in ENCODINGS:
             raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
-        if self.class_weight not in CLASS_WEIGHTS:
-            raise ValueError(f"class_weight must be one of {CLASS_WEIGHTS}, got {self.class_weight!r}")
+        if not (self.class_weight in CLASS_WEIGHTS or isinstance(self.class_weight, dict)):
+            raise ValueError(
+                f"class_weight must be one of {CLASS_WEIGHTS} or a dict label → weight, got {self.class_weight!r}"
+            )
         self.classes_, labels = np.unique(y, return_inverse=True)
         cont, bits = split(X, self.encoding)
         self.bit_log_p_ = bernoulli_log_p(bits, labels, len(self.classes_), smoothing=1.0)  # Laplace
@@ -128,10 +131,17 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         )
         self.weights_, self.means_, self.precisions_cholesky_ = mix[:3]
         self.n_components_, self.n_samples_ = mix[3], mix[4]
-        if self.class_weight == "balanced":
-            self.class_log_prior_ = np.full(len(self.classes_), -np.log(len(self.classes_)))
+        # the prior of class c is ∝ w_c · n_c: w = 1 (the label share), n / (C n_c) ("balanced": uniform), or given
+        if isinstance(self.class_weight, dict):
+            weights = np.array([float(self.class_weight.get(c, 1.0)) for c in self.classes_.tolist()])
+            if not (np.all(np.isfinite(weights)) and np.all(weights > 0)):
+                raise ValueError(f"class_weight values must be finite and > 0, got {self.class_weight!r}")
+            mass = weights * self.n_samples_
+        elif self.class_weight == "balanced":
+            mass = np.ones(len(self.classes_))
         else:
-            self.class_log_prior_ = np.log(self.n_samples_ / len(y))
+            mass = self.n_samples_.astype(np.float64)
+        self.class_log_prior_ = np.log(mass / mass.sum())
         return self
 
     def _joint_log_likelihood(self, X) -> np.ndarray:
@@ -178,7 +188,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         arrays["classes_"] = classes
         arrays.update({key: np.asarray(getattr(self, key)) for key in _PARAMS if key != "encoding"})
         arrays["encoding"] = np.asarray("" if self.encoding is None else self.encoding)
-        arrays["class_weight"] = np.asarray("" if self.class_weight is None else self.class_weight)
+        arrays["class_weight"] = np.asarray(self.class_weight if isinstance(self.class_weight, str) else "")
         if hasattr(self, "feature_names_in_"):
             arrays["feature_names_in_"] = self.feature_names_in_.astype(str)
         save_npz_atomic(path, arrays)
