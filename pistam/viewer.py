@@ -61,6 +61,17 @@ def headless_viewer(*, window: str = WINDOW, timeout: float = 60.0) -> Iterator:
             os.killpg(process.pid, signal.SIGKILL)
         process.wait(timeout=30)
         process.stderr.close()
+        _wait_closed(port, timeout=30.0)  # the viewer binary (a child) dies a moment after its parent
+
+
+def _wait_closed(port: int, *, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) != 0:
+                return
+        time.sleep(0.1)
+    raise ViewerUnavailable(f"the headless Rerun viewer still listens on port {port} after being killed")
 
 
 def open_settled(client, path: str | Path, *, timeout: float = 120.0, quiet: float = 2.0):
