@@ -513,11 +513,14 @@ def read_entities(path: str | Path) -> dict[str, list]:
     return out
 
 
-def show_inline(source: str | Path | rr.RecordingStream, *, width: int | None = None, height: int = 800):
-    """Show a recording (an ``.rrd`` path or a live ``RecordingStream``) in a notebook cell; returns the viewer.
+def show_inline(source: str | Path | rr.RecordingStream, *, width: int | None = None, height: int = 800) -> None:
+    """Show a recording (an ``.rrd`` path or a live ``RecordingStream``) in a notebook cell, once.
 
-    Needs ``rerun-sdk[notebook]``. With ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the
-    viewer's JavaScript is embedded in the notebook (no asset server needed).
+    It displays the viewer itself and returns None, so that a cell ending in ``show_inline(...)`` does not show
+    a second copy. The data is sent to the live viewer only: a saved notebook shows an empty widget until the
+    cell is run again (or open the ``.rrd`` with ``rerun``). Needs ``rerun-sdk[notebook]``. With
+    ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the viewer's JavaScript is embedded in the
+    notebook (no asset server needed).
     """
     from rerun.chunk import RrdReader
     from rerun.notebook import Viewer
@@ -532,4 +535,3 @@ def show_inline(source: str | Path | rr.RecordingStream, *, width: int | None = 
         viewer = Viewer(width=width, height=height, recording=rec, blueprint=default_blueprint())
         rec.send_chunks(reader.stream(store=entry))
     viewer.display()
-    return viewer
