@@ -151,8 +151,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     run = Path(args.run) if args.run else None
     if run is not None and not (run / "config.json").is_file():
-        print(f"pistam evaluate: {run} is not a run folder (no config.json); run `pistam reproduce` first")
-        return 2
+        raise ValueError(f"{run} is not a run folder (no config.json); run `pistam reproduce` first")
     config = Config.load(run / "config.json") if run is not None else Config()
     if args.trials is not None:
         config = config.replace(trials=args.trials)

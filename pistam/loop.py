@@ -478,3 +478,7 @@ SEARCH_COLUMNS = [
     "levels",
     "seconds",
 ]
+
+WALL_CLOCK_COLUMNS = ("seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds")
+"""The columns of the search and iteration tables that hold wall-clock seconds: every other column is the same
+for the same seed, whatever the number of workers and whether the run was resumed."""

@@ -9,6 +9,7 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.env import FEATURE_NAMES, FEATURE_SCALE
+from pistam.loop import WALL_CLOCK_COLUMNS
 from pistam.policy import GMMPolicy
 from pistam.similarity import near_mask
 from pistam.sta import Theta
@@ -16,7 +17,6 @@ from pistam.sta import Theta
 TRIAL_COLUMNS = {"algorithm", "iteration", "trial", "seed", "mean_reward", "success"}
 SEARCH_COLUMNS = {"algorithm", "iteration", "t", "expanded_affordance", "expanded_random", "expanded_all",
                   "rollout_steps", "seconds"}  # fmt: skip
-WALL_CLOCK = ["seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds"]
 
 
 def _quick(tmp_path, name, *extra):
@@ -91,7 +91,7 @@ def test_same_seed_gives_identical_datasets_theta_and_tables(runs):
     a, b = runs
     for name in ("trials", "searches", "iterations"):
         ta, tb = pd.read_parquet(a / f"{name}.parquet"), pd.read_parquet(b / f"{name}.parquet")
-        drop = [c for c in WALL_CLOCK if c in ta.columns]
+        drop = [c for c in WALL_CLOCK_COLUMNS if c in ta.columns]
         pd.testing.assert_frame_equal(ta.drop(columns=drop), tb.drop(columns=drop))
     for folder in sorted(p.relative_to(a) for p in a.glob("*/iteration_*")):
         pd.testing.assert_frame_equal(pd.read_parquet(a / folder / "dataset.parquet"),

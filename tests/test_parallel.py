@@ -11,9 +11,7 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import SearchTask, fit_models, search_all
-
-WALL_CLOCK = ["seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds"]
+from pistam.loop import WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all
 
 
 def _starts(config, n):
@@ -51,8 +49,8 @@ def test_a_run_on_two_workers_equals_the_run_in_one_process(tmp_path):
     a, b = _run(tmp_path, "one", 1), _run(tmp_path, "two", 2)
     for name in ("trials", "searches", "iterations"):
         x, y = pd.read_parquet(a / f"{name}.parquet"), pd.read_parquet(b / f"{name}.parquet")
-        pd.testing.assert_frame_equal(x.drop(columns=WALL_CLOCK, errors="ignore"),
-                                      y.drop(columns=WALL_CLOCK, errors="ignore"))  # fmt: skip
+        pd.testing.assert_frame_equal(x.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"),
+                                      y.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"))  # fmt: skip
     same_bytes = ("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet")  # no wall-clock columns
     files = sorted(p.relative_to(a) for p in a.rglob("*") if p.name in same_bytes)
     assert len(files) == 2 * 3 * 4 + 1  # 2 algorithms × 3 iterations × dataset, θ, π, trial rows; all trials

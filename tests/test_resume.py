@@ -16,10 +16,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from pistam.loop import WALL_CLOCK_COLUMNS
 from pistam.record import read_entities
 from pistam.runfolder import MANIFEST
 
-WALL_CLOCK = ["seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds"]
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
@@ -64,8 +64,8 @@ def _rrd(*args: str) -> subprocess.CompletedProcess:
 def _assert_same_run(a: Path, ra: Path, b: Path, rb: Path) -> None:
     for name in ("trials", "searches", "iterations"):
         x, y = pd.read_parquet(a / f"{name}.parquet"), pd.read_parquet(b / f"{name}.parquet")
-        pd.testing.assert_frame_equal(x.drop(columns=WALL_CLOCK, errors="ignore"),
-                                      y.drop(columns=WALL_CLOCK, errors="ignore"))  # fmt: skip
+        pd.testing.assert_frame_equal(x.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"),
+                                      y.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"))  # fmt: skip
     artifacts = {k: v for k, v in _tree(a).items() if k.endswith((".npz", ".skops", "dataset.parquet"))}
     assert len(artifacts) == 2 * 3 * 3  # 2 algorithms × iterations 0–2 × dataset, θ, π
     assert artifacts == {k: v for k, v in _tree(b).items() if k in artifacts}
