@@ -4,6 +4,8 @@
 - ``pistam train`` — one algorithm (π-STAM or the baseline) on a config.
 - ``pistam evaluate`` — the reference ladder (random, stand-still, scripted, UCT as the controller) and every
   saved π_i of a run folder, on the run's trial seeds; writes ``ladder.parquet``.
+- ``pistam sweep`` — π-STAM over seeds × settings of ε (and a decaying ε), the baseline beside; writes
+  ``sweep.parquet`` and ``sweep.png``.
 - ``pistam report RUN`` — a run's results as the README's markdown tables.
 - ``pistam screenshot RECORDING.rrd OUT.png`` — a recording in a headless Rerun viewer, saved as a PNG.
 - ``pistam demo`` — one scripted handover episode.
@@ -58,6 +60,21 @@ def _config(args: argparse.Namespace):
     return config.replace(**changes) if changes else config
 
 
+def _engine(args: argparse.Namespace) -> tuple[int | None, str | None]:
+    """``--workers`` and ``--dask``, checked: a number of processes ≥ 1, and "local" or tcp://HOST:PORT."""
+    from pistam.parallel import check_dask, check_workers
+
+    if args.workers is not None:
+        check_workers(args.workers, name="--workers")
+    check_dask(args.dask, name="--dask")
+    if args.workers is not None and args.dask not in (None, "local"):
+        raise ValueError(
+            f"--workers sizes this machine's pool or --dask local; with --dask {args.dask} the cluster's workers "
+            "run the tasks (drop --workers)"
+        )
+    return args.workers, args.dask
+
+
 def _paths(args: argparse.Namespace, name: str) -> tuple[Path, Path]:
     name = name if not args.quick else f"{name}-quick"
     out = Path(args.out) if args.out else Path("data") / "runs" / name
@@ -92,6 +109,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     from pistam.experiment import reproduce
     from pistam.loop import RunStopped
 
+    workers, dask = _engine(args)
     config = _config(args)
     out, recordings = _paths(args, "reproduce" if len(config.algorithms) > 1 else config.algorithms[0])
     started = time.perf_counter()
@@ -104,7 +122,8 @@ def _reproduce(args: argparse.Namespace) -> int:
                 figures=not args.no_figures,
                 progress=not args.no_progress,
                 ladder=not args.no_ladder,
-                workers=args.workers,
+                workers=workers,
+                dask=dask,
                 resume=args.resume,
                 overwrite=args.overwrite,
                 should_stop=stop,
@@ -149,6 +168,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from pistam.config import Config
     from pistam.ladder import REFERENCES, format_ladder, ladder
 
+    workers, dask = _engine(args)
     run = Path(args.run) if args.run else None
     if run is not None and not (run / "config.json").is_file():
         raise ValueError(f"{run} is not a run folder (no config.json); run `pistam reproduce` first")
@@ -156,11 +176,35 @@ def _evaluate(args: argparse.Namespace) -> int:
     if args.trials is not None:
         config = config.replace(trials=args.trials)
     references = tuple(args.references.split(",")) if args.references else REFERENCES
-    table = ladder(config, run, references=references, workers=args.workers)
+    table = ladder(config, run, references=references, workers=workers, dask=dask)
     out = Path(args.out) if args.out else (run / "ladder.parquet" if run is not None else Path("ladder.parquet"))
     artifacts.write_parquet(table, out)
     print(format_ladder(table))
     print(f"ladder: {out}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pistam.config import Config
+    from pistam.sweep import summary, sweep
+
+    workers, dask = _engine(args)
+    config = Config.load(args.config) if args.config else (Config.quick() if args.quick else Config())
+    if args.seeds is None:
+        seeds = [0, 1] if args.quick else [0, 1, 2]
+    else:
+        words = args.seeds.split(",")
+        if not all(w.strip().isdigit() for w in words):
+            raise ValueError(f"--seeds must be comma-separated whole numbers ≥ 0, e.g. 0,1,2; got {args.seeds!r}")
+        seeds = [int(w) for w in words]
+    out = Path(args.out) if args.out else Path("data") / "runs" / ("sweep-quick" if args.quick else "sweep")
+    started = time.perf_counter()
+    table = sweep(config, seeds, workers=workers, dask=dask, out_dir=out)
+    print(f"final reward (π_{config.iterations}), handover rate and states expanded per setting, over seeds {seeds}:")
+    print(summary(table).to_string(index=False, float_format="%.3f"))
+    print(f"table: {out / 'sweep.parquet'}")
+    print(f"figure: {out / 'sweep.png'}")
+    print(f"done in {time.perf_counter() - started:.0f} s")
     return 0
 
 
@@ -178,6 +222,12 @@ def _screenshot(args: argparse.Namespace) -> int:
     out = screenshot(args.recording, args.out, view=args.view, time_point=time_point, window=args.window)
     print(f"screenshot: {out}")
     return 0
+
+
+DASK_HELP = (
+    "run the tasks on Dask distributed: 'local' (a LocalCluster of --workers processes) or a scheduler's "
+    "tcp://HOST:PORT"
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -203,6 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--no-progress", action="store_true", help="no progress bars")
         p.add_argument("--no-ladder", action="store_true", help="do not evaluate the reference ladder")
         p.add_argument("--workers", type=int, help="processes for the searches and the ladder (default: all cores)")
+        p.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
         p.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
         p.add_argument("--overwrite", action="store_true", help="replace whatever run --out holds")
         if name == "train":
@@ -213,8 +264,17 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--references", help="comma-separated subset of random,stand_still,scripted,uct,uct_theta")
     ev.add_argument("--trials", type=int, help="number of trials (default: the run's)")
     ev.add_argument("--workers", type=int, help="processes for the trials (default: all cores)")
+    ev.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
     ev.add_argument("--out", help="where to write the table (default RUN/ladder.parquet)")
     ev.set_defaults(func=_evaluate)
+    sw = sub.add_parser("sweep", help="π-STAM over seeds × settings of ε, the baseline beside; table and figure")
+    sw.add_argument("--quick", action="store_true", help="the tiny configuration, two seeds (seconds per run)")
+    sw.add_argument("--config", help="a config JSON file to sweep from (see pistam/config.py); overrides --quick")
+    sw.add_argument("--seeds", help="comma-separated seeds (default 0,1,2; with --quick 0,1)")
+    sw.add_argument("--out", help="folder for sweep.parquet and sweep.png (default data/runs/sweep[-quick])")
+    sw.add_argument("--workers", type=int, help="processes, one run each (default: all cores)")
+    sw.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
+    sw.set_defaults(func=_sweep)
     rep = sub.add_parser("report", help="print a reproduce run's results as the README's markdown tables")
     rep.add_argument("run", help="a run folder written by pistam reproduce")
     rep.set_defaults(func=_report)

@@ -18,6 +18,7 @@ POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
+EPSILON_SCHEDULES = ("constant", "decay")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,10 @@ class Config:
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3
     """ε, probability that an action under the affordance threshold is made legal anyway (paper: 0.3)."""
+    epsilon_schedule: str = "constant"
+    """How ε changes over the iterations i = 1…N (``pistam.loop.epsilon_at``): "constant" — ε in every
+    iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
+    when the number of iterations increases": explore first, then follow θ more as it is learnt)."""
     exploration: float = 0.05
     """C of Eq. 1. Rewards of sibling actions differ by ~0.005–0.05 per step here, so C is on that scale."""
     final_exploration: float | None = 0.0
@@ -262,5 +267,6 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "theta_encoding": THETA_ENCODINGS,
     "policy": POLICIES,
     "class_weight": CLASS_WEIGHTS,
+    "epsilon_schedule": EPSILON_SCHEDULES,
 }
 """String fields and their allowed values."""

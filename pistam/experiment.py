@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,6 +12,7 @@ from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.events import Observer
 from pistam.loop import RunResult, RunStopped, run
+from pistam.parallel import check_dask, check_workers, engine
 from pistam.runfolder import open_run, remove_temporaries
 
 TABLES = ("trials", "searches", "iterations")
@@ -40,6 +40,7 @@ def reproduce(
     progress: bool = True,
     ladder: bool = True,
     workers: int | None = None,
+    dask: str | None = None,
     resume: bool = False,
     overwrite: bool = False,
     should_stop=None,
@@ -48,7 +49,10 @@ def reproduce(
 
     ``workers`` processes (default: all cores) run each iteration's searches and, with ``ladder``, the
     reference ladder and every saved π_i (``pistam.ladder``, into ``ladder.parquet``; the rewards figure draws
-    the references). Every result but the wall-clock columns is the same for any number of workers.
+    the references). With ``dask`` ("local": a ``LocalCluster`` of ``workers`` processes; or a scheduler's
+    tcp://HOST:PORT) the same tasks run on Dask distributed (``pistam.parallel.engine``, opened once for the
+    whole run). Every result but the wall-clock columns is the same for any number of workers and either
+    backend.
 
     Layout under ``out_dir``: ``config.json``, ``{trials,searches,iterations,ladder}.parquet``, ``figures/*.png``,
     ``<algorithm>/iteration_XX/{dataset.parquet,theta.npz,policy.npz}``; recordings go to
@@ -60,72 +64,77 @@ def reproduce(
     stops the run at that point: the manifest says "interrupted", each recording holds the complete
     iterations marked partial, and ``RunStopped`` is raised.
     """
+    workers, dask = check_workers(workers), check_dask(dask)
     out_dir = Path(out_dir)
     recordings_dir = Path(recordings_dir) if recordings_dir is not None else out_dir / "recordings"
     if recordings_dir.exists() and not recordings_dir.is_dir():
         raise ValueError(f"recordings folder {recordings_dir} is a file; pass a folder")
-    folder = open_run(out_dir, config, resume=resume, overwrite=overwrite)
-    remove_temporaries(recordings_dir)
-    artifacts.write_text(config.to_json(), out_dir / "config.json")
-    d0 = config_dataset(config)
-    artifacts.write_parquet(d0, out_dir / "d0.parquet")
-    runs, recordings = {}, {}
-    for algorithm in config.algorithms:
-        observer: Observer = Observer()
-        completed = folder.completed.get(algorithm, 0)
-        if config.record:
-            import shutil
+    with engine(workers, dask):  # one pool or cluster for every run and the ladder
+        folder = open_run(out_dir, config, resume=resume, overwrite=overwrite)
+        remove_temporaries(recordings_dir)
+        artifacts.write_text(config.to_json(), out_dir / "config.json")
+        d0 = config_dataset(config)
+        artifacts.write_parquet(d0, out_dir / "d0.parquet")
+        runs, recordings = {}, {}
+        for algorithm in config.algorithms:
+            observer: Observer = Observer()
+            completed = folder.completed.get(algorithm, 0)
+            if config.record:
+                import shutil
 
-            from pistam.record import RerunObserver
+                from pistam.record import RerunObserver
 
-            recordings[algorithm] = recordings_dir / f"{algorithm}.rrd"
-            observer = RerunObserver(recordings[algorithm])
-            if completed == 0 and observer.parts.exists():
-                shutil.rmtree(observer.parts)  # parts of an earlier run in this recordings folder
-        if completed == config.iterations + 1:
-            runs[algorithm] = finished_run(config, out_dir, algorithm)
-            continue
-        try:
-            runs[algorithm] = run(
-                config,
-                algorithm,
-                d0=d0,
-                out_dir=out_dir,
-                observer=observer,
-                progress=progress,
-                completed=completed,
-                saved=lambda i, a=algorithm: folder.mark(a, i),
-                should_stop=should_stop,
-                workers=workers or os.cpu_count() or 1,
+                recordings[algorithm] = recordings_dir / f"{algorithm}.rrd"
+                observer = RerunObserver(recordings[algorithm])
+                if completed == 0 and observer.parts.exists():
+                    shutil.rmtree(observer.parts)  # parts of an earlier run in this recordings folder
+            if completed == config.iterations + 1:
+                runs[algorithm] = finished_run(config, out_dir, algorithm)
+                continue
+            try:
+                runs[algorithm] = run(
+                    config,
+                    algorithm,
+                    d0=d0,
+                    out_dir=out_dir,
+                    observer=observer,
+                    progress=progress,
+                    completed=completed,
+                    saved=lambda i, a=algorithm: folder.mark(a, i),
+                    should_stop=should_stop,
+                    workers=workers,
+                    dask=dask,
+                )
+            except RunStopped:
+                folder.finish("interrupted")
+                raise
+        tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
+        for name, frame in tables.items():
+            artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+        statement_rows = None
+        if "pistam" in runs:
+            from pistam.env import ACTION_NAMES
+            from pistam.heatmaps import affordance_heatmaps, paper_statements
+
+            statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
+            artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
+        table = None
+        if ladder:
+            from pistam.ladder import ladder as reference_ladder
+
+            table = reference_ladder(config, out_dir, workers=workers, dask=dask)
+            artifacts.write_parquet(table, out_dir / "ladder.parquet")
+        written = {}
+        if figures:
+            from pistam.figures import write_figures
+
+            written = write_figures(
+                out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
             )
-        except RunStopped:
-            folder.finish("interrupted")
-            raise
-    tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
-    for name, frame in tables.items():
-        artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
-    statement_rows = None
-    if "pistam" in runs:
-        from pistam.env import ACTION_NAMES
-        from pistam.heatmaps import affordance_heatmaps, paper_statements
-
-        statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
-        artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
-    table = None
-    if ladder:
-        from pistam.ladder import ladder as reference_ladder
-
-        table = reference_ladder(config, out_dir, workers=workers)
-        artifacts.write_parquet(table, out_dir / "ladder.parquet")
-    written = {}
-    if figures:
-        from pistam.figures import write_figures
-
-        written = write_figures(
-            out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
+        folder.finish("complete")
+        return Experiment(
+            out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table
         )
-    folder.finish("complete")
-    return Experiment(out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table)
 
 
 def finished_run(config: Config, out_dir: Path, algorithm: str) -> RunResult:

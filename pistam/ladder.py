@@ -9,7 +9,7 @@ Every controller is run on the same trial seeds and length as the policies of a 
 | ``stand_still`` | the null action ``B-N`` every step |
 | ``scripted`` | ``pistam.env.scripted``: approach, centre the head, reach, close while looked at |
 | ``uct`` | UCT (the run's settings, every action legal) at every step; the controller takes a*_1 |
-| ``uct_theta`` | the same with π-STAM's legal actions from the run's last θ (Eq. 2 with ε) |
+| ``uct_theta`` | the same with π-STAM's legal actions from the run's last θ (Eq. 2 with the last iteration's ε) |
 | ``pi`` | π_i of the run, greedily, loaded from its saved file (``algorithm``, ``iteration`` say which) |
 
 ``ladder`` returns one row per controller: controller, algorithm, iteration, reward_mean, reward_std,
@@ -24,13 +24,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
 
 from pistam.config import Config
 from pistam.env import N_ACTIONS, NULL_ACTION
 from pistam.env.scripted import scripted_action
 from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import Trial, greedy, run_trial
+from pistam.parallel import engine
 from pistam.policy import load
 from pistam.sta import Theta
 
@@ -60,17 +60,25 @@ def _controller(name: str, config: Config, env, trial: int, *, theta: Theta | No
     if name == "scripted":
         return scripted_action
     if name in ("uct", "uct_theta"):
-        from pistam.loop import search_state
+        from pistam.loop import epsilon_at, search_state
 
         algorithm = "baseline" if name == "uct" else "pistam"
         if algorithm == "pistam" and theta is None:
             raise ValueError("the uct_theta controller needs a θ (a run folder with theta.npz)")
         sim, step = HandoverSimulator(env), iter(range(1, 1 << 30))
         policy = None if policy_path is None else _load_policy(policy_path)
+        epsilon = epsilon_at(config, config.iterations)  # the last iteration's (config.epsilon unless "decay")
 
         def act(features: np.ndarray) -> int:
             result = search_state(
-                sim, config, algorithm, theta, policy=policy, iteration=UCT_ITERATION + trial, t=next(step)
+                sim,
+                config,
+                algorithm,
+                theta,
+                policy=policy,
+                iteration=UCT_ITERATION + trial,
+                t=next(step),
+                epsilon=epsilon,
             )
             return int(result.actions[0])
 
@@ -148,12 +156,14 @@ def ladder(
     *,
     references: tuple[str, ...] = REFERENCES,
     workers: int | None = None,
+    dask: str | None = None,
 ) -> pd.DataFrame:
     """The reference controllers and every saved π_i of ``run_dir``, on ``config``'s trials.
 
     ``uct_theta`` uses θ and π of the last iteration of the run's "pistam" algorithm (skipped without a run
-    folder that has one). ``workers`` processes run the trials (default: all cores); every trial has its
-    own seeds, so the table is the same for any number of workers.
+    folder that has one). ``workers`` processes run the trials (default: all cores), or the Dask cluster
+    ``dask`` ("local" or tcp://HOST:PORT; ``pistam.parallel.engine``); every trial has its own seeds, so the
+    table is the same for any number of workers and either backend.
     """
     unknown = [r for r in references if r not in REFERENCES]
     if unknown:
@@ -173,10 +183,8 @@ def ladder(
             jobs.append((name, "", -1, None, None))
     jobs += [("pi", algorithm, iteration, None, path) for algorithm, iteration, path in policies]
     tasks = [(job, k) for job in jobs for k in range(config.trials)]
-    n_jobs = workers or os.cpu_count() or 1
-    results = Parallel(n_jobs=n_jobs, backend="loky" if n_jobs > 1 else "sequential")(
-        delayed(_trial)(job[0], config, k, job[3], job[4]) for job, k in tasks
-    )
+    with engine(workers, dask) as pool:
+        results = pool.map(_trial, [(job[0], config, k, job[3], job[4]) for job, k in tasks])
     rows = []
     for j, job in enumerate(jobs):
         trials = results[j * config.trials : (j + 1) * config.trials]

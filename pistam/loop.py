@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
 from pistam import artifacts
@@ -37,6 +36,7 @@ from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, NU
 from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import evaluate, greedy
 from pistam.events import Observer
+from pistam.parallel import check_dask, check_workers, engine
 from pistam.policy import make_policy
 from pistam.sta import Theta, all_legal, fit_theta, legal_actions, log_affordances
 from pistam.uct import LegalFn, SearchResult, search, search_rng
@@ -118,6 +118,14 @@ def _search_row(algorithm: str, iteration: int, t: int, result: SearchResult) ->
     )
 
 
+def epsilon_at(config: Config, iteration: int) -> float:
+    """ε of Eq. 2 in iteration i ≥ 1 (``config.epsilon_schedule``): ε in every iteration ("constant", the
+    paper), or ε_i = ε / i ("decay")."""
+    if iteration < 1:
+        raise ValueError(f"iteration must be ≥ 1 (the searches of Algorithm 1), got {iteration}")
+    return config.epsilon if config.epsilon_schedule == "constant" else config.epsilon / iteration
+
+
 def legal_function(algorithm: str, theta: Theta | None, *, epsilon: float, rng: np.random.Generator) -> LegalFn:
     """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM, all 27 for the baseline."""
     if algorithm == "baseline":
@@ -162,18 +170,21 @@ def search_state(
     t: int,
     policy=None,
     record_trace: bool = False,
+    epsilon: float | None = None,
 ) -> SearchResult:
     """UCT at the simulator's state with the config's settings; randomness from ``search_rng(seed, i, t)``.
 
     One Generator serves the search and the ε-legalisation of Eq. 2, so the result depends only on
     (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
     ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``, and breaks near-ties of the
-    final choice when ``config.label_tolerance`` > 0.
+    final choice when ``config.label_tolerance`` > 0. ε is ``epsilon_at(config, iteration)`` unless
+    ``epsilon`` is given.
     """
     rng = search_rng(config.seed, iteration, t)
+    epsilon = epsilon_at(config, iteration) if epsilon is None else epsilon
     return search(
         sim,
-        legal_function(algorithm, theta, epsilon=config.epsilon, rng=rng),
+        legal_function(algorithm, theta, epsilon=epsilon, rng=rng),
         rng,
         horizon=config.horizon,
         exploration=config.exploration,
@@ -202,14 +213,16 @@ def improve(
     progress: bool = False,
     should_stop: Callable[[], bool] | None = None,
     workers: int = 1,
+    dask: str | None = None,
 ) -> tuple[pd.DataFrame, list]:
     """Lines 1–3 of Algorithm 1 for one iteration: roll in π̃_{i-1}, search at every s_t, aggregate.
 
     ``config.rollins`` roll-ins of T steps each, from their own s_0 ~ Δ (the first from the seed Algorithm 1's
     single roll-in has always used); t counts on across them. The roll-in depends only on π_{i-1} (a search
     leaves the env as it found it), so all of it runs first; then the searches, each from its s_t's snapshot
-    with its own ``search_rng(seed, i, t)``, in this process or on ``workers`` processes (the same results);
-    then D is aggregated in t order. Returns the aggregated dataset and one statistics row per search.
+    with its own ``search_rng(seed, i, t)``, in this process, on ``workers`` processes or on Dask ``dask``
+    (``pistam.parallel.engine``; the same results); then D is aggregated in t order. Returns the aggregated
+    dataset and one statistics row per search.
     ``should_stop`` is asked after every batch of searches; when it says so, ``RunStopped`` is raised.
     """
     i = iteration
@@ -227,12 +240,15 @@ def improve(
             obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
         starts.append((t, env.get_state()))
     task = SearchTask(config, algorithm, theta, policy, i, observer.wants_trace)
-    batch = max(1, workers) * SEARCH_CHUNK
     rows = []
-    with tqdm(total=len(starts), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress) as bar:
+    with (
+        engine(workers, dask) as pool,
+        tqdm(total=len(starts), desc=f"{algorithm} iteration {i}", leave=False, disable=not progress) as bar,
+    ):
+        batch = pool.workers * SEARCH_CHUNK
         for lo in range(0, len(starts), batch):
             part = starts[lo : lo + batch]
-            for (t, snapshot), result in zip(part, search_all(task, part, workers), strict=True):
+            for (t, snapshot), result in zip(part, search_all(task, part, workers, dask), strict=True):
                 env.set_state(snapshot)  # the observer sees the env at s_t, as the search did
                 observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
                 rows.append(_search_row(algorithm, i, t, result))
@@ -301,18 +317,17 @@ def _search_chunk(task: SearchTask, starts: list) -> list[SearchResult]:
     return results
 
 
-def search_all(task: SearchTask, starts: list, workers: int = 1) -> list[SearchResult]:
-    """UCT at every ``(t, snapshot)`` of ``starts``, in order; on ``workers`` loky processes when > 1.
+def search_all(task: SearchTask, starts: list, workers: int = 1, dask: str | None = None) -> list[SearchResult]:
+    """UCT at every ``(t, snapshot)`` of ``starts``, in order, in chunks of ``SEARCH_CHUNK``: in this process,
+    on ``workers`` loky processes when > 1, or on Dask ``dask`` ("local" or tcp://HOST:PORT;
+    ``pistam.parallel.engine``).
 
     Each search depends only on its snapshot and (seed, i, t), so the results are the same for any number of
-    workers (``tests/test_parallel.py``).
+    workers and either backend (``tests/test_parallel.py``, ``tests/test_dask.py``).
     """
     chunks = [starts[k : k + SEARCH_CHUNK] for k in range(0, len(starts), SEARCH_CHUNK)]
-    if workers <= 1 or len(chunks) <= 1:
-        return [r for chunk in chunks for r in _search_chunk(task, chunk)]
-    done = Parallel(n_jobs=min(workers, len(chunks)), backend="loky")(
-        delayed(_search_chunk)(task, chunk) for chunk in chunks
-    )
+    with engine(workers, dask) as pool:
+        done = pool.map(_search_chunk, [(task, chunk) for chunk in chunks])
     return [r for chunk in done for r in chunk]
 
 
@@ -336,6 +351,7 @@ def run(
     saved: Callable[[int], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     workers: int = 1,
+    dask: str | None = None,
 ) -> RunResult:
     """Algorithm 1 with ``algorithm="pistam"`` (legal actions from θ, Eq. 2) or ``"baseline"`` (all legal).
 
@@ -344,11 +360,14 @@ def run(
     ``out_dir/algorithm/iteration_XX/``, then ``saved(i)`` is called. ``completed`` > 0 continues a run whose
     iterations 0…completed−1 are there: it starts from their files and gives the result of an uninterrupted
     run. ``should_stop`` is asked after every search and before every iteration; if it says so, the observer
-    gets ``run_stopped`` and ``RunStopped`` is raised. ``workers`` processes run each iteration's searches
-    (``improve``); every result is the same for any number.
+    gets ``run_stopped`` and ``RunStopped`` is raised. ``workers`` processes, or the Dask cluster ``dask``
+    ("local" or tcp://HOST:PORT), run each iteration's searches (``improve``, ``pistam.parallel.engine``);
+    every result is the same for any number and either backend.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    check_workers(workers)
+    check_dask(dask)
     if not 0 <= completed <= config.iterations + 1 or (completed and out_dir is None):
         raise ValueError(f"completed must be in [0, {config.iterations + 1}] and needs out_dir, got {completed}")
     observer = observer or Observer()
@@ -356,7 +375,8 @@ def run(
     if d0 is None:
         d0 = config_dataset(config, env)
     folder = None if out_dir is None else Path(out_dir) / algorithm
-    trial_seeds = [config.trial_seed + k for k in range(config.trials)]
+    seeds = [config.trial_seed + k for k in range(config.trials)]  # the evaluation trials'
+    parallel = (workers, dask)
     observer.run_started(algorithm=algorithm, config=config, env=env)
 
     trials, searches, iterations = [], [], []
@@ -367,30 +387,31 @@ def run(
         trials, searches, iterations = (done[name].to_dict("records") for name in ("trials", "searches", "summary"))
     i = completed
     try:
-        for i in range(completed, config.iterations + 1):
-            if should_stop is not None and should_stop():
-                raise RunStopped(algorithm, i)
-            policy, theta, dataset, rows = _iteration(
-                env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, trial_seeds, workers
-            )
-            if folder is not None:
-                artifacts.write_iteration(
-                    folder / f"iteration_{i:02d}",
-                    dataset=dataset,
-                    theta=theta,
-                    policy=policy,
-                    tables={
-                        "trials": pd.DataFrame(rows["trials"]),
-                        "searches": pd.DataFrame(rows["searches"], columns=SEARCH_COLUMNS),
-                        "summary": pd.DataFrame([rows["summary"]]),
-                    },
+        with engine(workers, dask):  # one pool or cluster for the whole run
+            for i in range(completed, config.iterations + 1):
+                if should_stop is not None and should_stop():
+                    raise RunStopped(algorithm, i)
+                policy, theta, dataset, rows = _iteration(
+                    env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, seeds, parallel
                 )
-            trials += rows["trials"]
-            searches += rows["searches"]
-            iterations.append(rows["summary"])
-            observer.iteration_done(algorithm=algorithm, iteration=i, summary=rows["summary"])
-            if saved is not None:
-                saved(i)
+                if folder is not None:
+                    artifacts.write_iteration(
+                        folder / f"iteration_{i:02d}",
+                        dataset=dataset,
+                        theta=theta,
+                        policy=policy,
+                        tables={
+                            "trials": pd.DataFrame(rows["trials"]),
+                            "searches": pd.DataFrame(rows["searches"], columns=SEARCH_COLUMNS),
+                            "summary": pd.DataFrame([rows["summary"]]),
+                        },
+                    )
+                trials += rows["trials"]
+                searches += rows["searches"]
+                iterations.append(rows["summary"])
+                observer.iteration_done(algorithm=algorithm, iteration=i, summary=rows["summary"])
+                if saved is not None:
+                    saved(i)
     except RunStopped:
         observer.run_stopped(algorithm=algorithm, completed=i)
         env.close()
@@ -408,14 +429,15 @@ def run(
     )
 
 
-def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, seeds, workers):
-    """One iteration i of Algorithm 1 (i = 0: the fit on D0): π_i, θ_i, D, and its table rows."""
+def _iteration(env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, seeds, parallel):
+    """One iteration i of Algorithm 1 (i = 0: the fit on D0): π_i, θ_i, D, and its table rows; ``parallel`` is
+    ``(workers, dask)`` for the searches."""
     observer.iteration_started(algorithm=algorithm, iteration=i)
     started = time.perf_counter()
     iteration_searches = []
     if i > 0:
         dataset, iteration_searches = improve(
-            env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, workers
+            env, dataset, policy, theta, config, algorithm, i, observer, progress, should_stop, *parallel
         )
     searched = time.perf_counter()
     policy, theta = fit_models(dataset, config, i)

@@ -218,3 +218,43 @@ def test_cli_policy_flag_picks_the_classifier(tmp_path):
     assert json.loads((out / "config.json").read_text())["policy"] == "random_forest"
     assert (out / "pistam" / "iteration_02" / "policy.skops").exists()
     assert not (out / "pistam" / "iteration_02" / "policy.npz").exists()
+
+
+def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
+    from pistam.loop import epsilon_at
+
+    assert Config().epsilon_schedule == "constant"
+    constant, decay = Config(epsilon=0.3), Config(epsilon=0.3, epsilon_schedule="decay")
+    assert [epsilon_at(constant, i) for i in range(1, 5)] == [0.3, 0.3, 0.3, 0.3]
+    assert [epsilon_at(decay, i) for i in range(1, 5)] == [0.3, 0.3 / 2, 0.3 / 3, 0.3 / 4]
+    assert epsilon_at(decay.replace(epsilon=0.0), 3) == 0.0
+    with pytest.raises(ValueError, match="iteration must be ≥ 1"):
+        epsilon_at(decay, 0)
+    with pytest.raises(ValueError, match="epsilon_schedule must be one of"):
+        Config(epsilon_schedule="linear")
+    assert Config.from_json(decay.to_json()).epsilon_schedule == "decay"
+
+
+def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
+    from pistam.datasets import config_dataset
+    from pistam.env.simulator import HandoverSimulator
+    from pistam.loop import fit_models, search_state
+
+    config = Config.quick(epsilon=0.6, epsilon_schedule="decay")
+    _, theta = fit_models(config_dataset(config), config, 0)
+    env = config.make_env()
+    env.reset(seed=3)
+    sim = HandoverSimulator(env)
+    results = {
+        name: [search_state(sim, c, "pistam", theta, iteration=3, t=t) for t in range(1, 6)]
+        for name, c in (
+            ("decay", config),
+            ("0.2", config.replace(epsilon=0.2, epsilon_schedule="constant")),
+            ("0.6", config.replace(epsilon_schedule="constant")),
+        )
+    }
+    random = {name: [r.expanded_random for r in rs] for name, rs in results.items()}
+    assert random["decay"] == random["0.2"]  # ε_3 = 0.6 / 3
+    assert sum(random["decay"]) < sum(random["0.6"])
+    for a, b in zip(results["decay"], results["0.2"], strict=True):
+        assert np.array_equal(a.actions, b.actions) and np.array_equal(a.values, b.values)

@@ -62,3 +62,63 @@ def test_a_run_on_two_workers_equals_the_run_in_one_process(tmp_path):
              str(tmp_path / "rec-two" / f"{algorithm}.rrd")], capture_output=True, text=True,
         )  # fmt: skip
         assert done.returncode == 0, done.stderr[-2000:]
+
+
+# -- bad --workers and --dask: one clear error, nothing written ------------------------------------------------
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+BAD_ENGINE = [
+    (["--workers", "0"], "--workers must be a number of processes ≥ 1, got 0"),
+    (["--workers", "-2"], "--workers must be a number of processes ≥ 1, got -2"),
+    (["--dask", "locals"], "--dask must be \"local\" or a Dask scheduler address tcp://HOST:PORT, got 'locals'"),
+    (["--dask", "tcp://scheduler"], '--dask must be "local" or a Dask scheduler address'),
+    (["--dask", "http://scheduler:8786"], '--dask must be "local" or a Dask scheduler address'),
+    (["--dask", "tcp://scheduler:70000"], '--dask must be "local" or a Dask scheduler address'),
+    (["--dask", "tcp://127.0.0.1:8786", "--workers", "2"], "--workers sizes this machine's pool or --dask local"),
+]
+
+
+@pytest.mark.parametrize("command", ["reproduce", "evaluate", "sweep"])
+@pytest.mark.parametrize(("options", "message"), BAD_ENGINE, ids=[" ".join(o) for o, _ in BAD_ENGINE])
+def test_a_bad_workers_or_dask_value_is_one_clear_error(command, options, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    extra = ["--quick"] if command != "evaluate" else []
+    assert main([command, *extra, "--out", str(out), *options]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"pistam: error: {message}") and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["reproduce", "sweep"])
+def test_an_unreachable_scheduler_is_one_clear_error(command, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("pistam.parallel.CONNECT_TIMEOUT", 1.0)
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    out = tmp_path / "out"
+    assert main([command, "--quick", "--out", str(out), "--dask", address]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"pistam: error: cannot reach the Dask scheduler at {address}: "), err
+    assert err.count("\n") == 1 and not out.exists()
+
+
+def test_engine_checks_its_arguments_by_name():
+    from pistam.parallel import check_dask, check_workers, engine
+
+    assert check_workers(3) == 3 and check_workers(None) >= 1
+    assert check_dask(None) is None and check_dask("local") == "local"
+    assert check_dask("tcp://10.0.0.5:8786") == "tcp://10.0.0.5:8786"
+    for bad in (0, True, 1.5, "2"):
+        with pytest.raises(ValueError, match="workers must be a number of processes ≥ 1"):
+            check_workers(bad)
+    with pytest.raises(ValueError, match="dask must be"):
+        check_dask("tcp://host:0")
+    with engine(1) as one, engine(1) as again, engine(2) as two:
+        assert one is again and one.backend == "sequential" and (two.backend, two.workers) == ("loky", 2)
+        assert two.map(divmod, [(7, 2), (9, 4), (5, 5)]) == [(3, 1), (2, 1), (1, 0)]
