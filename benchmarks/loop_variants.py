@@ -48,6 +48,11 @@ VARIANTS: dict[str, dict] = {
     "balanced-rf": dict(class_weight="balanced", policy="random_forest"),
     "tolerance": dict(label_tolerance=0.01),
     "tolerance-rf": dict(label_tolerance=0.01, policy="random_forest"),
+    "joint": dict(affordance="joint"),
+    "joint-rf": dict(affordance="joint", policy="random_forest"),
+    "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),
+    "long-rollins": dict(rollins=3, rollin_steps=60),
+    "long-rollins-rf": dict(rollins=3, rollin_steps=60, policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 

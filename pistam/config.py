@@ -18,6 +18,7 @@ POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
+AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay")
 
 
@@ -103,6 +104,13 @@ class Config:
     """What θ_i (Eq. 3) is fitted on: "all" of D (the paper), or "searched" — only the UCT-labelled pairs once
     there are any, so that D0's random labels, which all sit around Δ, stop making every action afforded
     there (an action no search has chosen is then legal only through ε)."""
+    affordance: str = "likelihood"
+    """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
+    the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
+    of the labels. With the likelihood, an action seen at a few tightly clustered states out-scores the one the
+    searches chose most often there (body-forward, whose states spread over the whole approach), so the
+    action the search needs is legal only through ε. Measured (seed 0, π_3 of π-STAM): "joint" 0.521 with 0/10
+    handovers against 0.515 with 0/10, so the paper's likelihood stays the default."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -267,6 +275,7 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "theta_encoding": THETA_ENCODINGS,
     "policy": POLICIES,
     "class_weight": CLASS_WEIGHTS,
+    "affordance": AFFORDANCES,
     "epsilon_schedule": EPSILON_SCHEDULES,
 }
 """String fields and their allowed values."""

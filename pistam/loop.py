@@ -97,6 +97,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         k_max=config.k_max,
         reg_covar=config.reg_covar,
         encoding="" if config.theta_encoding == "raw" else config.theta_encoding,
+        joint=config.affordance == "joint",
         seed=_seed(config.seed, iteration, 2),
     )
     return policy, theta

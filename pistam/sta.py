@@ -171,6 +171,7 @@ def fit_theta(
     min_samples_per_component: int = 8,
     encoding: str = "",
     bit_smoothing: float = 1e-4,
+    joint: bool = False,
     seed: int,
 ) -> Theta:
     """Fit the affordance signature: one mixture per action (Eq. 3).
@@ -181,6 +182,10 @@ def fit_theta(
     ``k_max`` components, ``reg_covar`` in standardised units, actions with fewer
     than ``min_samples`` states inactive). ``seed`` seeds a ``numpy.random.Generator``
     from which sklearn's integer ``random_state`` per action is drawn.
+
+    ``joint`` False gives the paper's f_a(s) = p(s | a), each action's mixture normalised on its own states;
+    True scales each action's mixture weights by its share of the labels, n_a / n, so that f_a(s) = p(s, a)
+    and Eq. 2 compares actions as a classifier would (λ = ½ max_a p(a | s) · p(s)).
     """
     states = np.asarray(states, dtype=np.float64)
     actions = np.asarray(actions)
@@ -217,6 +222,9 @@ def fit_theta(
     shift, scale = standardisation(continuous)
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
     mix = fit_mixtures((continuous - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
+    if joint:
+        share = np.bincount(actions.astype(np.int64), minlength=a) / len(actions)
+        mix = mix._replace(weights=mix.weights * share[:, None])
     return Theta(*mix, shift, scale, tuple(action_names), tuple(feature_names), encoding, bit_log_p)
 
 

@@ -340,3 +340,20 @@ def test_encoded_eye_contact_theta_keeps_the_social_rule():
     loose_f = sta.log_affordances(loose, looked_away)
     loose_gap = loose_f[:, list(NO_EYE_CONTACT_ACTIONS)].max(axis=1) - loose_f[:, others].max(axis=1)
     assert np.mean(loose_gap > np.log(2.0)) < np.mean(gap > np.log(2.0))  # the smoothing is what keeps it
+
+
+def test_joint_theta_adds_each_actions_log_share_of_the_labels():
+    """affordance "joint": log f_a(s) = log p(s | a) + log(n_a / n) for every state, the same mixtures."""
+    from pistam.env import ACTION_NAMES, FEATURE_NAMES
+
+    X, y = _handover_d0()
+    keep = np.isin(y, [0, 4, 26]) | (np.arange(len(y)) % 3 == 0)  # unequal label counts
+    X, y = X[keep], y[keep]
+    kw = dict(action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, encoding="handover", seed=0)
+    likelihood, joint = sta.fit_theta(X, y, **kw), sta.fit_theta(X, y, joint=True, **kw)
+    share = np.bincount(y, minlength=27) / len(y)
+    active = likelihood.active
+    assert len(np.unique(share[active])) > 1
+    np.testing.assert_array_equal(joint.means, likelihood.means)
+    expected = sta.log_affordances(likelihood, X)[:, active] + np.log(share[active])
+    np.testing.assert_allclose(sta.log_affordances(joint, X)[:, active], expected, atol=1e-9)
