@@ -52,7 +52,8 @@ def main() -> None:
             picks = ", ".join(f"{ACTION_NAMES[b]} {top[b]}" for b in best if top[b])
             print(f"  teacher {ACTION_NAMES[a]:5s} n={m.sum():4d} agree={agree[m].mean():.2f}  search: {picks}")
         for name in names:
-            for labels, y, fit_seed in [(lb, y, f) for lb, y in (("search", uct), ("teacher", teacher)) for f in fit_seeds]:
+            fits = [(lb, y, f) for lb, y in (("search", uct), ("teacher", teacher)) for f in fit_seeds]
+            for labels, y, fit_seed in fits:
                 policy = make_policy(name, k_max=config.policy_k_max, reg_covar=config.reg_covar, random_state=fit_seed)
                 policy.fit(x, y)
                 trials = evaluate(env, greedy(policy), seeds=seeds, steps=config.trial_steps)
