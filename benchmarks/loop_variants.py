@@ -48,6 +48,8 @@ VARIANTS: dict[str, dict] = {
     "balanced-rf": dict(class_weight="balanced", policy="random_forest"),
     "tolerance": dict(label_tolerance=0.01),
     "tolerance-rf": dict(label_tolerance=0.01, policy="random_forest"),
+    "mixed": dict(rollin_expert=0.5),
+    "mixed-rf": dict(rollin_expert=0.5, policy="random_forest"),
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
     "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),

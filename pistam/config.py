@@ -111,6 +111,10 @@ class Config:
     searches chose most often there (body-forward, whose states spread over the whole approach), so the
     action the search needs is legal only through ε. Measured (seed 0, π_3 of π-STAM): "joint" 0.521 with 0/10
     handovers against 0.515 with 0/10, so the paper's likelihood stays the default."""
+    rollin_expert: float = 0.0
+    """β of DAgger's roll-in mixture π̃ = β π* + (1 − β) π̂: the probability that a roll-in step takes the search's
+    a*_1 at the previous state instead of π̃_{i-1}'s action (0: Algorithm 1, the roll-in follows π̃_{i-1} only).
+    With β > 0 each roll-in searches as it goes, so the roll-ins, not the searches, run on the workers."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -255,6 +259,7 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
 10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""
 
 _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
+    "rollin_expert": (0.0, 1.0),
     "epsilon": (0.0, 1.0),
     "exploration": (0.0, 100.0),
     "label_tolerance": (0.0, 1.0),

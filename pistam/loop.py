@@ -225,14 +225,28 @@ def improve(
     (``pistam.parallel.engine``; the same results); then D is aggregated in t order. Returns the aggregated
     dataset and one statistics row per search.
     ``should_stop`` is asked after every batch of searches; when it says so, ``RunStopped`` is raised.
+    With ``config.rollin_expert`` > 0 the roll-in needs each search before its next step, so each roll-in
+    searches as it goes (``_guided_rollin``) and the roll-ins run on the workers instead.
     """
     i = iteration
+    task = SearchTask(config, algorithm, theta, policy, i, observer.wants_trace)
+    if config.rollin_expert > 0:
+        with engine(workers, dask) as pool:
+            done = pool.map(_guided_rollin, [(task, k) for k in range(config.rollins)])
+        steps = [step for rollin in done for step in rollin]
+        for t, _, obs, action, reward, _ in steps:
+            observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
+        rows = []
+        dataset = _collect(dataset, rows, env, observer, task, [(t, snap, res) for t, snap, *_, res in steps])
+        if should_stop is not None and should_stop():
+            raise RunStopped(algorithm, i)
+        return dataset, rows
     rollin_rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011]))
     starts = []
     for t in range(1, config.rollin_steps * config.rollins + 1):
         if (t - 1) % config.rollin_steps == 0:
             k = (t - 1) // config.rollin_steps
-            obs, _ = env.reset(seed=_seed(config.seed, i, 0) if k == 0 else _seed(config.seed, i, 0, k))
+            obs, _ = env.reset(seed=_rollin_seed(config, i, k))
         proba = policy.predict_proba(obs[None, :])[0]
         action = int(policy.classes_[rollin_rng.choice(len(proba), p=proba)])
         obs, reward, terminated, truncated, _ = env.step(action)
@@ -240,7 +254,6 @@ def improve(
         if terminated or truncated:
             obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
         starts.append((t, env.get_state()))
-    task = SearchTask(config, algorithm, theta, policy, i, observer.wants_trace)
     rows = []
     with (
         engine(workers, dask) as pool,
@@ -249,24 +262,67 @@ def improve(
         batch = pool.workers * SEARCH_CHUNK
         for lo in range(0, len(starts), batch):
             part = starts[lo : lo + batch]
-            for (t, snapshot), result in zip(part, search_all(task, part, workers, dask), strict=True):
-                env.set_state(snapshot)  # the observer sees the env at s_t, as the search did
-                observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
-                rows.append(_search_row(algorithm, i, t, result))
-                new = pairs_to_frame(
-                    result.states,
-                    result.actions,
-                    FEATURE_NAMES,
-                    source="uct",
-                    iteration=i,
-                    t=t,
-                    h=np.arange(1, len(result.actions) + 1),
-                )
-                dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+            results = search_all(task, part, workers, dask)
+            searched = [(t, snapshot, r) for (t, snapshot), r in zip(part, results, strict=True)]
+            dataset = _collect(dataset, rows, env, observer, task, searched)
             bar.update(len(part))
             if should_stop is not None and should_stop():
                 raise RunStopped(algorithm, i)
     return dataset, rows
+
+
+def _rollin_seed(config: Config, i: int, k: int) -> int:
+    """The Δ seed of roll-in k of iteration i (the first is the one Algorithm 1's single roll-in has used)."""
+    return _seed(config.seed, i, 0) if k == 0 else _seed(config.seed, i, 0, k)
+
+
+def _collect(dataset, rows: list, env, observer: Observer, task: SearchTask, searched: list) -> pd.DataFrame:
+    """Aggregate the labels of each ``(t, snapshot, result)`` into D in order; the observer gets each search
+    with the env at s_t (as the search saw it) and ``rows`` a statistics row per search."""
+    algorithm, i = task.algorithm, task.iteration
+    for t, snapshot, result in searched:
+        env.set_state(snapshot)
+        observer.search_done(algorithm=algorithm, iteration=i, t=t, result=result)
+        rows.append(_search_row(algorithm, i, t, result))
+        new = pairs_to_frame(
+            result.states,
+            result.actions,
+            FEATURE_NAMES,
+            source="uct",
+            iteration=i,
+            t=t,
+            h=np.arange(1, len(result.actions) + 1),
+        )
+        dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=task.config.rho)
+    return dataset
+
+
+def _guided_rollin(task: SearchTask, k: int) -> list[tuple]:
+    """Roll-in k of iteration i with the search inside it (``rollin_expert`` = β > 0): the step from s_{t-1}
+    takes the search's a*_1 at s_{t-1} with probability β, else π̃_{i-1}'s sample (DAgger's mixture policy
+    π̃ = β π* + (1 − β) π̂). Its own Generator, so the roll-ins run in any order on any worker.
+    Returns ``(t, snapshot, s_t, action, reward, search result)`` per step."""
+    config, i, policy = task.config, task.iteration, task.policy
+    env = _search_env(config)
+    sim = HandoverSimulator(env)
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011, k]))
+    obs, _ = env.reset(seed=_rollin_seed(config, i, k))
+    steps, result = [], None
+    for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
+        proba = policy.predict_proba(obs[None, :])[0]
+        action = int(policy.classes_[rng.choice(len(proba), p=proba)])
+        if result is not None and len(result.actions) and rng.random() < config.rollin_expert:
+            action = int(result.actions[0])
+        obs, reward, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset(seed=int(rng.integers(1 << 31)))
+        snapshot = env.get_state()
+        result = search_state(
+            sim, config, task.algorithm, task.theta, iteration=i, t=t, policy=policy, record_trace=task.record_trace
+        )
+        env.set_state(snapshot)
+        steps.append((t, snapshot, obs, action, reward, result))
+    return steps
 
 
 SEARCH_CHUNK = 15

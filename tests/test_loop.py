@@ -9,7 +9,8 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.env import FEATURE_NAMES, FEATURE_SCALE
-from pistam.loop import WALL_CLOCK_COLUMNS
+from pistam.events import Observer
+from pistam.loop import WALL_CLOCK_COLUMNS, run
 from pistam.policy import GMMPolicy
 from pistam.similarity import near_mask
 from pistam.sta import Theta
@@ -258,3 +259,33 @@ def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
     assert sum(random["decay"]) < sum(random["0.6"])
     for a, b in zip(results["decay"], results["0.2"], strict=True):
         assert np.array_equal(a.actions, b.actions) and np.array_equal(a.values, b.values)
+
+
+class _RollinLog(Observer):
+    """Keeps each roll-in step's action and each search's a*_1, by t."""
+
+    def __init__(self):
+        self.steps, self.first = {}, {}
+
+    def rollin_step(self, *, algorithm, iteration, t, features, action, reward) -> None:
+        self.steps[(iteration, t)] = action
+
+    def search_done(self, *, algorithm, iteration, t, result) -> None:
+        self.first[(iteration, t)] = int(result.actions[0])
+
+
+def test_an_expert_led_rollin_steps_with_the_previous_search_and_is_the_same_on_two_workers():
+    """rollin_expert = 1: every step after a roll-in's first takes the search's a*_1 at the state before it;
+    the roll-ins run on the workers with their own Generators, so two workers give the same run."""
+    config = Config.quick(rollins=2, rollin_steps=4, iterations=1, rollin_expert=1.0, record=False)
+    log = _RollinLog()
+    one = run(config, "pistam", progress=False, observer=log)
+    led = [(t, log.steps[(1, t)] == log.first[(1, t - 1)]) for t in range(1, 9) if (t - 1) % config.rollin_steps != 0]
+    assert len(led) == 6 and all(same for _, same in led)
+    two = run(config, "pistam", progress=False, workers=2)
+    pd.testing.assert_frame_equal(one.dataset, two.dataset)
+    keep = [c for c in one.searches.columns if c not in WALL_CLOCK_COLUMNS]
+    pd.testing.assert_frame_equal(one.searches[keep], two.searches[keep])
+    follow = run(config.replace(rollin_expert=0.0), "pistam", progress=False, observer=(plain := _RollinLog()))
+    assert follow.dataset.shape[1] == one.dataset.shape[1]
+    assert [plain.steps[(1, t)] for t in range(1, 9)] != [log.steps[(1, t)] for t in range(1, 9)]
