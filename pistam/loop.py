@@ -11,7 +11,10 @@
       train π_i and θ_i on D                                  (Eq. 3; π_i on the searched pairs by default)
 
 π̃_{i-1} samples its action from the classifier's class posterior; evaluation uses the greedy π_i. (The GMM
-posteriors over 36 features are nearly one-hot, so in practice the roll-in is close to greedy.) The searches of
+posteriors over 36 features are nearly one-hot, so in practice the roll-in is close to greedy.) With
+``rollin_expert`` β > 0, π̃_{i-1} is the mixture of the data-aggregation work the paper builds on (DAgger, Ross
+et al. 2011: π̃ = β π* + (1 − β) π̂): each roll-in step takes the search's a*_1 at the previous state with
+probability β, so the roll-ins reach the states where the expert's trajectories go (the ball, the grasp). The searches of
 iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of Eq. 2; t counts
 on across an iteration's roll-ins. How UCT rolls out, backs up and values its edges, and which classifier π is,
 are ``Config`` fields (``rollout``, ``backup``, ``value``, ``policy``), each with its paper-literal setting.
