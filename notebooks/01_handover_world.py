@@ -28,6 +28,7 @@ from pistam.env.handover import GRASP_RADIUS
 from pistam.env.scripted import scripted_action
 from pistam.evaluate import run_trial
 from pistam.record import RerunObserver, show_inline
+from pistam.record_blueprint import layout
 
 RECORDINGS = Path("../recordings/notebooks")
 env = HandoverEnv(render_size=(240, 320))
@@ -142,5 +143,11 @@ plt.xlabel("step")
 plt.ylabel("R(s)")
 plt.show()
 
+# %% [markdown]
+# The recording: the 3D scene, the two camera images and the trial's reward over `episode_step`.
+# The viewer below gets its data only while its cell runs: a notebook opened without running it shows an empty
+# widget (the notebooks are committed without outputs). Run the cell, or open the recording with
+# `.venv/bin/rerun recordings/notebooks/01_handover_world.rrd`.
+
 # %%
-show_inline(path)
+show_inline(path, blueprint=layout("scene", "cameras", "trial rewards", timeline="episode_step"))

@@ -28,6 +28,7 @@ from pistam.env import ACTION_NAMES, FEATURE_NAMES, HandoverEnv, action_index
 from pistam.figures import clipped_log_map
 from pistam.heatmaps import affordance_heatmaps
 from pistam.record import RerunObserver, show_inline
+from pistam.record_blueprint import layout
 from pistam.sta import REASON_NAMES, fit_theta, legal_actions, log_affordances
 
 config = Config.quick() if FAST else Config()
@@ -59,12 +60,16 @@ state, _ = env.reset(seed=SEED)
 log_f = log_affordances(theta, state)
 legal = legal_actions(log_f, epsilon=EPSILON, rng=np.random.default_rng(SEED))
 colours = {"affordance": "tab:green", "random": "tab:orange", "none": "lightgray", "all": "tab:blue"}
-reasons = [REASON_NAMES[r] for r in legal.reason]
+bar_colours = np.array([colours[REASON_NAMES[r]] for r in legal.reason])
+x = np.arange(len(ACTION_NAMES))
+inactive = ~np.isfinite(log_f)  # no mixture (fewer than min_samples states in D0): f_a = 0, log f_a = −inf
 plt.figure(figsize=(12, 3))
-plt.bar(ACTION_NAMES, log_f - log_f.max(), color=[colours[r] for r in reasons])
+plt.bar(x[~inactive], (log_f - log_f.max())[~inactive], color=bar_colours[~inactive])
+if inactive.any():
+    plt.plot(x[inactive], np.zeros(inactive.sum()), "x", color="k", label="f_a = 0 (inactive: too few samples)")
 plt.axhline(legal.log_threshold - log_f.max(), color="k", ls="--", label="log λ = log ½ f_max")
 plt.ylabel("log f_a(s) − log f_max")
-plt.xticks(rotation=90)
+plt.xticks(x, ACTION_NAMES, rotation=90)
 plt.legend()
 plt.title("green: legal by affordance, orange: legal by ε, grey: not legal")
 plt.show()
@@ -108,4 +113,13 @@ observer = RerunObserver(path)
 observer.run_started(algorithm="pistam", config=config, env=env)
 observer.model_fitted(algorithm="pistam", iteration=0, theta=theta, policy=None, dataset=d0, env=env)
 observer.run_done(algorithm="pistam")
-show_inline(path)
+
+# %% [markdown]
+# The recording: the B-F heat-map on the floor of the 3D scene, and the heat-maps as images (the paper's
+# three full size, all 27 in a grid).
+# The viewer below gets its data only while its cell runs: a notebook opened without running it shows an empty
+# widget (the notebooks are committed without outputs). Run the cell, or open the recording with
+# `.venv/bin/rerun recordings/notebooks/02_affordances.rrd`.
+
+# %%
+show_inline(path, blueprint=layout("scene", "heatmaps"))

@@ -27,6 +27,7 @@ from pistam.env import ACTION_NAMES, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.loop import fit_models, search_state
 from pistam.record import RerunObserver, show_inline
+from pistam.record_blueprint import layout
 from pistam.sta import REASON_NAMES
 
 config = Config.quick() if FAST else Config()
@@ -112,4 +113,13 @@ for name, result in (("pistam", pistam), ("baseline", baseline)):
     observer.run_started(algorithm=name, config=config, env=env)
     observer.search_done(algorithm=name, iteration=1, t=1, result=result)
     observer.run_done(algorithm=name)
-show_inline(paths["pistam"])
+
+# %% [markdown]
+# The π-STAM search in the viewer: the tree and a*_h in the 3D scene; the level roots' log f − log λ, legal
+# reasons and values as bar charts (pick the `uct_level` timeline to step through h = 1…4).
+# The viewer below gets its data only while its cell runs: a notebook opened without running it shows an empty
+# widget (the notebooks are committed without outputs). Run the cell, or open the recording with
+# `.venv/bin/rerun recordings/notebooks/03_uct_search_pistam.rrd`.
+
+# %%
+show_inline(paths["pistam"], blueprint=layout("scene", "bars"))

@@ -68,5 +68,11 @@ pd.DataFrame(
     }
 )
 
+# %% [markdown]
+# The π-STAM run's recording, with every view of the default layout (README, Recordings).
+# The viewer below gets its data only while its cell runs: a notebook opened without running it shows an empty
+# widget (the notebooks are committed without outputs). Run the cell, or open the recording with
+# `.venv/bin/rerun recordings/notebooks/05_loop_pistam.rrd`.
+
 # %%
 show_inline(recordings / "05_loop_pistam.rrd")

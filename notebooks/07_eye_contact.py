@@ -80,5 +80,11 @@ print(
     f"{hands[data.attention < 0.5].mean():.2f} without (of {len(data)} labels)"
 )
 
+# %% [markdown]
+# The run's recording, with every view of the default layout (README, Recordings).
+# The viewer below gets its data only while its cell runs: a notebook opened without running it shows an empty
+# widget (the notebooks are committed without outputs). Run the cell, or open the recording with
+# `.venv/bin/rerun recordings/notebooks/07_eye_contact.rrd`.
+
 # %%
 show_inline(path)

@@ -3,7 +3,8 @@
 ``RerunObserver(path)`` is a ``pistam.events.Observer``; ``pistam.experiment.reproduce`` passes one to every run
 when ``config.record``. Open a recording with ``rerun FILE.rrd`` (native viewer), ``rerun --web-viewer FILE.rrd``
 (browser), or inline in a notebook with ``pistam.record.show_inline(FILE)`` (set ``RERUN_NOTEBOOK_ASSET=inline``
-before importing rerun to embed the viewer's assets in the notebook instead of serving them).
+before importing rerun to embed the viewer's assets in the notebook instead of serving them). The layouts
+(the embedded one, and the smaller ones the notebooks show) are in ``pistam.record_blueprint``.
 
 Timelines: ``iteration`` (i of Algorithm 1, 0 = the fit on D0), ``rollin_step`` (t), ``uct_level`` (h),
 ``expansion`` (index of UCT expansion steps within the iteration), ``node`` (index of masks within the
@@ -61,6 +62,7 @@ import rerun.blueprint as rrb
 from pistam.env import ACTION_NAMES, HandoverEnv
 from pistam.env.features import CAMERAS
 from pistam.events import Observer
+from pistam.record_blueprint import default_blueprint, layout
 from pistam.record_scene import (
     FrameRenderer,
     PoseBuffer,
@@ -82,75 +84,6 @@ def recording_id(config: Any, algorithm: str) -> str:
     """Deterministic recording id: algorithm, seed and a hash of the whole config."""
     digest = hashlib.sha256(f"{algorithm}\n{config.to_json()}".encode()).hexdigest()[:12]
     return f"{algorithm}-seed{config.seed}-{digest}"
-
-
-PAPER_HEATMAPS = ("B-F", "H-R", "H-U")
-"""The three actions of the paper's heat-map statements (Sec. V-B), shown full size in their own tab."""
-SCENE_EYE = {"position": (-0.9, -1.9, 1.3), "look_target": (-0.25, 0.0, 0.30)}
-"""The 3D view's default camera (m, world frame, ball at (0, 0, 0.56)): from the robot's front-right, above,
-framing the robot, the human and the start region Δ (0.45–0.60 m in front of the ball)."""
-
-
-def default_blueprint(action_names=ACTION_NAMES) -> rrb.Blueprint:
-    """The layout embedded in every recording: scene, cameras, time series, masks, heat-maps.
-
-    Each time-series view holds one kind of quantity (rewards and success rate in [0, 1]; expansions; data
-    set size; simulated steps). The trial rewards are on the ``episode_step`` timeline (pick it in the time
-    panel), everything else of the results on ``iteration``.
-    """
-    scene = rrb.Spatial3DView(
-        name="scene",
-        origin="/",
-        contents=[
-            "+ /world/**",
-            "- /world/heatmaps/**",
-            "+ /world/heatmaps/B-F",
-            "- /world/cameras/**",
-            "+ /rollin/**",
-            "+ /search/tree/**",
-            "+ /search/chosen",
-            "+ /eval/**",
-        ],
-        eye_controls=rrb.EyeControls3D(**SCENE_EYE),
-    )
-    cameras = rrb.Horizontal(*(rrb.Spatial2DView(name=c, origin=f"/world/cameras/{c}") for c in CAMERAS))
-    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftBottom)
-    series = rrb.Tabs(
-        rrb.TimeSeriesView(
-            name="reward and success",
-            origin="/results",
-            contents=["+ /results/reward", "+ /results/success_rate"],
-            plot_legend=legend,
-        ),
-        rrb.TimeSeriesView(name="expansions", origin="/results/expanded", plot_legend=legend),
-        rrb.TimeSeriesView(name="dataset size", origin="/results/dataset_size", plot_legend=legend),
-        rrb.TimeSeriesView(name="simulated steps", origin="/results/rollout_steps", plot_legend=legend),
-        rrb.TimeSeriesView(name="search", origin="/search/stats", plot_legend=legend),
-        rrb.TimeSeriesView(name="roll-in reward", origin="/rollin/reward", plot_legend=legend),
-        rrb.TimeSeriesView(name="trial rewards", origin="/eval", plot_legend=legend),
-    )
-    bars = rrb.Tabs(
-        rrb.BarChartView(name="log f - log λ", origin="/search/levels/log_f"),
-        rrb.BarChartView(name="legal reason", origin="/search/levels/reason"),
-        rrb.BarChartView(name="V(T(s, a))", origin="/search/levels/values"),
-    )
-
-    def heatmap(action: str, prefix: str = "") -> rrb.Spatial2DView:
-        return rrb.Spatial2DView(name=f"{prefix}{action}", origin=f"/heatmaps/{action}", contents="$origin")
-
-    heat = rrb.Tabs(
-        rrb.Horizontal(*(heatmap(a, "paper ") for a in PAPER_HEATMAPS), name="paper heat-maps"),
-        rrb.Grid(*(heatmap(a) for a in action_names), name="all 27 heat-maps"),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(scene, cameras, row_shares=[3, 1]),
-            rrb.Vertical(series, bars, heat, row_shares=[1, 1, 2]),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(state="expanded", timeline="iteration"),
-        collapse_panels=False,
-    )
 
 
 def _deterministic_batcher() -> rr.ChunkBatcherConfig:
@@ -513,25 +446,34 @@ def read_entities(path: str | Path) -> dict[str, list]:
     return out
 
 
-def show_inline(source: str | Path | rr.RecordingStream, *, width: int | None = None, height: int = 800) -> None:
+def show_inline(
+    source: str | Path | rr.RecordingStream,
+    *,
+    blueprint: rrb.Blueprint | None = None,
+    width: int | str = "auto",
+    height: int = 720,
+) -> None:
     """Show a recording (an ``.rrd`` path or a live ``RecordingStream``) in a notebook cell, once.
 
-    It displays the viewer itself and returns None, so that a cell ending in ``show_inline(...)`` does not show
-    a second copy. The data is sent to the live viewer only: a saved notebook shows an empty widget until the
-    cell is run again (or open the ``.rrd`` with ``rerun``). Needs ``rerun-sdk[notebook]``. With
-    ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the viewer's JavaScript is embedded in the
-    notebook (no asset server needed).
+    ``blueprint`` is the layout (default: ``pistam.record_blueprint.layout()``, every view, side panels
+    collapsed); a notebook passes ``layout(*parts)`` with the parts it logs. ``width`` is in pixels or ``"auto"`` (the
+    cell's width), ``height`` in pixels. It displays the viewer itself and returns None, so that a cell ending in
+    ``show_inline(...)`` does not show a second copy. The data is sent to the live viewer only: a saved notebook
+    shows an empty widget until the cell is run again (or open the ``.rrd`` with ``rerun``). Needs
+    ``rerun-sdk[notebook]``. With ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the viewer's
+    JavaScript is embedded in the notebook (no asset server needed).
     """
     from rerun.chunk import RrdReader
     from rerun.notebook import Viewer
 
+    blueprint = layout() if blueprint is None else blueprint
     if isinstance(source, rr.RecordingStream):
-        viewer = Viewer(width=width, height=height, recording=source, blueprint=default_blueprint())
+        viewer = Viewer(width=width, height=height, recording=source, blueprint=blueprint)
     else:
         reader = RrdReader(source)
         entry = reader.recordings()[0]
         rec = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id)
         rec.set_log_time_enabled(False)
-        viewer = Viewer(width=width, height=height, recording=rec, blueprint=default_blueprint())
+        viewer = Viewer(width=width, height=height, recording=rec, blueprint=blueprint)
         rec.send_chunks(reader.stream(store=entry))
     viewer.display()

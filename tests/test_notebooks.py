@@ -59,3 +59,12 @@ def test_notebook_runs_top_to_bottom_in_fast_mode(script, tmp_path, monkeypatch)
     written = list((tmp_path / "recordings").rglob("*.rrd")) if (tmp_path / "recordings").exists() else []
     if script.stem not in ("04_aggregation", "06_paper_figures"):
         assert written, f"{script.name} wrote no recording"
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
+def test_notebooks_are_committed_without_outputs(script):
+    # an executed notebook carries the inline viewer's ~23 MB of assets, and its viewers are empty until re-run
+    nb = nbformat.read(script.with_suffix(".ipynb"), as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert [c.get("outputs") for c in code if c.get("outputs")] == []
+    assert [c.get("execution_count") for c in code if c.get("execution_count") is not None] == []

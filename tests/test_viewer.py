@@ -10,7 +10,8 @@ import pytest
 
 from pistam.cli import main
 from pistam.env import ACTION_NAMES
-from pistam.record import PAPER_HEATMAPS, read_entities
+from pistam.record import read_entities
+from pistam.record_blueprint import PAPER_HEATMAPS
 from pistam.viewer import ViewerUnavailable, headless_viewer, open_settled
 
 SERIES = ("reward and success", "expansions", "dataset size", "simulated steps", "search", "roll-in reward",
