@@ -55,7 +55,8 @@ def main() -> None:
     print(
         f"env.set_state     {args.steps / restore_seconds:9.0f} /s       ({1e6 * restore_seconds / args.steps:.1f} µs)"
     )
-    print(f"ratio env/raw time: {env_seconds / physics_seconds:.2f}")
+    print("env step time / raw physics time for the same substeps:")
+    print(f"ratio: {env_seconds / physics_seconds:.2f}")
 
 
 if __name__ == "__main__":

@@ -104,7 +104,7 @@ def test_missing_columns_are_named():
         aggregate(good, good, feature_names=NAMES, scale=np.ones(2), rho=0.5)
 
 
-def test_large_dataset_is_fast_enough():
+def test_a_large_dataset_keeps_its_rows_and_replaces_its_near_copies():
     rng = np.random.default_rng(0)
     names = [f"f{i}" for i in range(40)]
     big = pairs_to_frame(rng.normal(size=(10_000, 40)), rng.integers(0, 27, 10_000), names)

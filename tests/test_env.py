@@ -43,7 +43,13 @@ def test_check_env_passes(env):
     check_env(env, skip_render_check=True)
 
 
+def _warnings(env) -> list[int]:
+    return [int(w.number) for w in env.data.warning]
+
+
 def test_random_actions_bounded_finite_and_warning_free(env):
+    """Checked after every step: ``reset`` (``mj_resetData``) clears MuJoCo's warning counters, so a check at
+    the end would only see the steps since the last reset."""
     for seed in range(4):
         obs, _ = env.reset(seed=seed)
         rng = np.random.default_rng(seed)
@@ -51,9 +57,21 @@ def test_random_actions_bounded_finite_and_warning_free(env):
             obs, reward, terminated, truncated, _ = env.step(int(rng.integers(N_ACTIONS)))
             assert 0.0 <= reward <= 1.0
             assert np.all(np.isfinite(obs))
+            assert not any(_warnings(env)), _warnings(env)
             if terminated or truncated:
                 obs, _ = env.reset(seed=int(rng.integers(1 << 30)))
-        assert all(w.number == 0 for w in env.data.warning), [w.number for w in env.data.warning]
+
+
+def test_the_warning_check_sees_a_warning(env):
+    """The check above can fail: a warning counted before a step still shows after it; only reset clears it."""
+    import mujoco
+
+    env.reset(seed=0)
+    env.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1
+    env.step(action_index("B-N"))
+    assert any(_warnings(env))
+    env.reset(seed=0)
+    assert not any(_warnings(env))
 
 
 def test_reset_draws_start_from_delta(env):
@@ -203,6 +221,23 @@ def test_human_hand_drifts_within_bounds(env):
     ball = [env.data.xpos[env.model.body("ball").id].copy() for _ in range(50) if env.step(action_index("B-N"))]
     spread = np.ptp(np.array(ball), axis=0)
     assert spread.max() > 0.002 and spread.max() < 0.07
+
+
+def test_the_drift_never_leaves_its_limit_and_reaches_it():
+    """±DRIFT_LIMIT (3 cm) per axis, whatever the noise: with a large drift scale the walk sits at the clip."""
+    from pistam.env.handover import DRIFT_LIMIT
+
+    assert DRIFT_LIMIT == 0.03
+    wild = HandoverEnv(drift_scale=0.05)
+    wild.reset(seed=3)
+    drifts = []
+    for _ in range(80):
+        wild.step(action_index("B-N"))
+        drifts.append(wild.get_state().drift)
+    drifts = np.abs(np.array(drifts))
+    assert drifts.max() <= DRIFT_LIMIT + 1e-12
+    assert np.isclose(drifts.max(), DRIFT_LIMIT)
+    wild.close()
 
 
 def test_set_state_rejects_foreign_snapshot(env):

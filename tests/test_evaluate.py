@@ -34,3 +34,13 @@ def test_same_seeds_same_trials(env):
     b = evaluate(env, act, seeds=[3, 4], steps=10)
     assert [t.mean_reward for t in a] == [t.mean_reward for t in b]
     assert np.array_equal(a[1].states, b[1].states) and a[0].seed == 3
+
+
+def test_a_truncated_trial_pads_with_its_last_reward():
+    """An episode cut by the env's step limit before ``steps``: the missing steps count as its last reward."""
+    short = HandoverEnv(max_steps=6)
+    trial = run_trial(short, lambda s: action_index("B-F"), seed=2, steps=15)
+    assert not trial.success and trial.steps_taken == 6
+    r = trial.rewards
+    assert trial.mean_reward == pytest.approx((r.sum() + 9 * r[-1]) / 15)
+    assert trial.mean_reward != pytest.approx(r.mean()) and trial.mean_reward != pytest.approx(r.sum() / 15)

@@ -4,6 +4,7 @@ import sys
 
 import numpy as np
 import pytest
+from matplotlib import image as plt_image
 from matplotlib.colors import to_rgba
 
 from pistam import figures
@@ -44,7 +45,12 @@ def test_write_figures_writes_every_figure_as_png_atomically(experiment):
     for name, path in exp.figures.items():
         assert path == folder / f"{name}.png"
         data = path.read_bytes()
-        assert data[:8] == PNG_MAGIC and len(data) > 20_000, f"{name}.png is not a non-trivial PNG"
+        assert data[:8] == PNG_MAGIC, f"{name}.png is not a PNG"
+        pixels = plt_image.imread(path)[..., :3]
+        assert min(pixels.shape[:2]) >= 300, f"{name}.png is {pixels.shape[:2]} px"
+        ink = np.any(pixels < 0.9, axis=2)  # anything darker than the white background
+        assert 0.01 < ink.mean() < 0.9, f"{name}.png is blank or solid ({ink.mean():.3f} of it drawn)"
+        assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50, f"{name}.png has almost no colours"
     assert sorted(p.name for p in folder.iterdir()) == sorted(f"{n}.png" for n in figures.FIGURES)  # no temp files
     if "matplotlib.pyplot" in sys.modules:
         assert sys.modules["matplotlib.pyplot"].get_fignums() == []  # no pyplot state left behind

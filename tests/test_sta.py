@@ -357,3 +357,21 @@ def test_joint_theta_adds_each_actions_log_share_of_the_labels():
     np.testing.assert_array_equal(joint.means, likelihood.means)
     expected = sta.log_affordances(likelihood, X)[:, active] + np.log(share[active])
     np.testing.assert_allclose(sta.log_affordances(joint, X)[:, active], expected, atol=1e-9)
+
+
+def test_a_one_sample_class_is_a_gaussian_of_covariance_reg_covar_at_its_point():
+    """fit_mixtures: with min_samples 1, a class seen once is N(z; z_1, reg_covar · I) — its log density at its
+    point is −D/2 · log(2π reg_covar), and it falls off with that variance."""
+    from pistam.mixture import fit_mixtures, mixture_log_density, prepare_mixtures
+
+    rng = np.random.default_rng(0)
+    z = np.vstack([rng.normal(size=(30, 3)), [[0.5, -0.2, 1.0]]])
+    labels = np.r_[np.zeros(30, int), 1]
+    reg = 0.04
+    mix = fit_mixtures(z, labels, 2, k_max=2, reg_covar=reg, min_samples=1, min_samples_per_component=8, rng=rng)
+    assert mix.n_components[1] == 1
+    prepared = prepare_mixtures(mix.weights, mix.means, mix.precisions_cholesky)
+    at = mixture_log_density(z[-1:], prepared)[0, 1]
+    assert at == pytest.approx(-1.5 * np.log(2 * np.pi * reg))
+    off = mixture_log_density(z[-1:] + np.array([0.2, 0.0, 0.0]), prepared)[0, 1]
+    assert at - off == pytest.approx(0.5 * 0.2**2 / reg)
