@@ -50,6 +50,7 @@ VARIANTS: dict[str, dict] = {
     "tolerance-rf": dict(label_tolerance=0.01, policy="random_forest"),
     "mixed": dict(rollin_expert=0.5),
     "mixed-rf": dict(rollin_expert=0.5, policy="random_forest"),
+    "hgb-mixed": dict(policy="hist_gradient_boosting", rollin_expert=0.5),
     "mixed-balanced": dict(rollin_expert=0.5, class_weight="balanced"),
     "mixed-long": dict(rollin_expert=0.5, rollins=3, rollin_steps=60),
     "expert-long": dict(rollin_expert=1.0, rollins=3, rollin_steps=60),
