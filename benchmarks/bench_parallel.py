@@ -16,7 +16,7 @@ import numpy as np
 
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import SearchTask, _search_chunk, fit_models, search_all
+from pistam.loop import SearchTask, _search_chunk, fit_models, search_all, walk_starts
 from pistam.parallel import engine
 
 
@@ -42,12 +42,7 @@ def main() -> None:
     args = parser.parse_args()
     config = Config(record=False)
     policy, theta = fit_models(config_dataset(config), config, 0)
-    env = config.make_env()
-    env.reset(seed=1)
-    starts = []
-    for t, action in enumerate(np.random.default_rng(0).integers(27, size=args.searches), start=1):
-        env.step(int(action))
-        starts.append((t, env.get_state()))
+    starts = walk_starts(config.make_env(), args.searches, seed=1)
     tasks = {algorithm: SearchTask(config, algorithm, theta, policy, 1, False) for algorithm in ("pistam", "baseline")}
     timings, results = {}, {}
     for algorithm, task in tasks.items():

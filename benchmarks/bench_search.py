@@ -15,12 +15,11 @@ import argparse
 import time
 
 import mujoco
-import numpy as np
 
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.env.simulator import HandoverSimulator
-from pistam.loop import fit_models, search_state
+from pistam.loop import fit_models, search_state, walk_starts
 
 
 class CountingSimulator(HandoverSimulator):
@@ -40,11 +39,7 @@ def main() -> None:
     config = Config(record=False)
     policy, theta = fit_models(config_dataset(config), config, 0)
     env = config.make_env()
-    env.reset(seed=1)
-    starts = []
-    for action in np.random.default_rng(0).integers(27, size=args.searches):
-        env.step(int(action))
-        starts.append(env.get_state())
+    starts = [snapshot for _, snapshot in walk_starts(env, args.searches, seed=1)]
     total_steps, total_seconds = 0, 0.0
     for algorithm in ("pistam", "baseline"):
         sim = CountingSimulator(env)

@@ -14,10 +14,11 @@
 posteriors over 36 features are nearly one-hot, so in practice the roll-in is close to greedy.) With
 ``rollin_expert`` β > 0, π̃_{i-1} is the mixture of the data-aggregation work the paper builds on (DAgger, Ross
 et al. 2011: π̃ = β π* + (1 − β) π̂): each roll-in step takes the search's a*_1 at the previous state with
-probability β, so the roll-ins reach the states where the expert's trajectories go (the ball, the grasp). The searches of
-iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of Eq. 2; t counts
-on across an iteration's roll-ins. How UCT rolls out, backs up and values its edges, and which classifier π is,
-are ``Config`` fields (``rollout``, ``backup``, ``value``, ``policy``), each with its paper-literal setting.
+probability β, so the roll-ins reach the states where the expert's trajectories go (the ball, the grasp).
+The searches of iteration i draw from ``search_rng(seed, i, t)``, shared by UCT and by the ε-legalisation of
+Eq. 2; t counts on across an iteration's roll-ins. How UCT rolls out, backs up and values its edges, and which
+classifier π is, are ``Config`` fields (``rollout``, ``backup``, ``value``, ``policy``), each with its
+paper-literal setting.
 """
 
 from __future__ import annotations
@@ -343,6 +344,17 @@ class SearchTask:
     policy: object
     iteration: int
     record_trace: bool
+
+
+def walk_starts(env: HandoverEnv, n: int, *, seed: int, walk_seed: int = 0) -> list[tuple[int, object]]:
+    """``(t, snapshot)`` for t = 1…n along a walk of uniformly random actions from the Δ start of ``seed``:
+    states to hand to ``search_all`` outside a roll-in (benchmarks, tests)."""
+    env.reset(seed=seed)
+    starts = []
+    for t, action in enumerate(np.random.default_rng(walk_seed).integers(N_ACTIONS, size=n), start=1):
+        env.step(int(action))
+        starts.append((t, env.get_state()))
+    return starts
 
 
 _ENVS: dict[tuple, HandoverEnv] = {}

@@ -11,7 +11,7 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import SEARCH_CHUNK, WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all
+from pistam.loop import SEARCH_CHUNK, WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all, walk_starts
 from pistam.parallel import engine
 
 
@@ -25,13 +25,7 @@ def cluster():
 
 
 def _starts(config, n):
-    env = config.make_env()
-    env.reset(seed=3)
-    starts = []
-    for t, action in enumerate(np.random.default_rng(0).integers(27, size=n), start=1):
-        env.step(int(action))
-        starts.append((t, env.get_state()))
-    return starts
+    return walk_starts(config.make_env(), n, seed=3)
 
 
 def test_search_all_on_a_local_cluster_equals_one_process(cluster):

@@ -11,17 +11,11 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all
+from pistam.loop import WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all, walk_starts
 
 
 def _starts(config, n):
-    env = config.make_env()
-    env.reset(seed=3)
-    starts = []
-    for t, action in enumerate(np.random.default_rng(0).integers(27, size=n), start=1):
-        env.step(int(action))
-        starts.append((t, env.get_state()))
-    return starts
+    return walk_starts(config.make_env(), n, seed=3)
 
 
 @pytest.mark.parametrize("algorithm", ["pistam", "baseline"])
