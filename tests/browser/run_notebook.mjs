@@ -72,7 +72,21 @@ try {
     await page.waitForTimeout(500);
   }
   step("viewers loaded");
-  const viewer = page.locator(".jp-OutputArea canvas").last();
+  // the widget first draws at a default size and then takes the cell's (720 px): wait for that, and take the
+  // tallest canvas of the outputs, which is the viewer's
+  const tallest = () =>
+    page.evaluate(() => {
+      const heights = [...document.querySelectorAll(".jp-OutputArea canvas")].map((c) => c.getBoundingClientRect().height);
+      return heights.length ? heights.indexOf(Math.max(...heights)) : -1;
+    });
+  await page
+    .waitForFunction(
+      () => [...document.querySelectorAll(".jp-OutputArea canvas")].some((c) => c.getBoundingClientRect().height >= 600),
+      null,
+      { timeout: Math.min(30000, left()), polling: 250 },
+    )
+    .catch(() => {});
+  const viewer = page.locator(".jp-OutputArea canvas").nth(Math.max(0, await tallest()));
   if (!result.crashed && (await viewer.count()) > 0) {
     await viewer.scrollIntoViewIfNeeded({ timeout: left() });
     await page.waitForTimeout(Math.min(8000, left())); // let the viewer ingest the data and draw
