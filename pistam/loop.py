@@ -251,8 +251,7 @@ def improve(
         if (t - 1) % config.rollin_steps == 0:
             k = (t - 1) // config.rollin_steps
             obs, _ = env.reset(seed=_rollin_seed(config, i, k))
-        proba = policy.predict_proba(obs[None, :])[0]
-        action = int(policy.classes_[rollin_rng.choice(len(proba), p=proba)])
+        action = _sample(policy, obs, rollin_rng)
         obs, reward, terminated, truncated, _ = env.step(action)
         observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
@@ -273,6 +272,12 @@ def improve(
             if should_stop is not None and should_stop():
                 raise RunStopped(algorithm, i)
     return dataset, rows
+
+
+def _sample(policy, obs: np.ndarray, rng: np.random.Generator) -> int:
+    """π̃_{i-1}'s action at ``obs``: drawn from the classifier's class posterior."""
+    proba = policy.predict_proba(obs[None, :])[0]
+    return int(policy.classes_[rng.choice(len(proba), p=proba)])
 
 
 def _rollin_seed(config: Config, i: int, k: int) -> int:
@@ -313,8 +318,7 @@ def _guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     obs, _ = env.reset(seed=_rollin_seed(config, i, k))
     steps, result = [], None
     for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
-        proba = policy.predict_proba(obs[None, :])[0]
-        action = int(policy.classes_[rng.choice(len(proba), p=proba)])
+        action = _sample(policy, obs, rng)
         if result is not None and len(result.actions) and rng.random() < config.rollin_expert:
             action = int(result.actions[0])
         obs, reward, terminated, truncated, _ = env.step(action)

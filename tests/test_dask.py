@@ -1,17 +1,14 @@
 """Searches, runs and the ladder on a Dask ``LocalCluster`` give the same bytes as in one process."""
 
-import hashlib
-import subprocess
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
+from run_comparison import assert_same_runs, search_starts
 
 from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import SEARCH_CHUNK, WALL_CLOCK_COLUMNS, SearchTask, fit_models, search_all, walk_starts
+from pistam.loop import SEARCH_CHUNK, SearchTask, fit_models, search_all
 from pistam.parallel import engine
 
 
@@ -24,15 +21,11 @@ def cluster():
         yield pool
 
 
-def _starts(config, n):
-    return walk_starts(config.make_env(), n, seed=3)
-
-
 def test_search_all_on_a_local_cluster_equals_one_process(cluster):
     config = Config.quick()
     policy, theta = fit_models(config_dataset(config), config, 0)
     task = SearchTask(config, "pistam", theta, policy, 1, True)
-    starts = _starts(config, 2 * SEARCH_CHUNK + 3)  # three chunks
+    starts = search_starts(config, 2 * SEARCH_CHUNK + 3)  # three chunks
     one, dask = search_all(task, starts, 1), search_all(task, starts, 2, "local")
     assert len(one) == len(dask) == len(starts)
     for a, b in zip(one, dask, strict=True):
@@ -54,20 +47,13 @@ def _run(tmp_path, name, *options):
 def test_a_run_and_its_ladder_on_a_local_cluster_equal_the_run_in_one_process(cluster, tmp_path, monkeypatch):
     monkeypatch.setattr("pistam.loop.SEARCH_CHUNK", 1)  # one search per task: the quick run's 3 go to the cluster
     a, b = _run(tmp_path, "one", "--workers", "1"), _run(tmp_path, "dask", "--dask", "local", "--workers", "2")
-    for name in ("trials", "searches", "iterations", "ladder"):
-        x, y = pd.read_parquet(a / f"{name}.parquet"), pd.read_parquet(b / f"{name}.parquet")
-        pd.testing.assert_frame_equal(x.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"),
-                                      y.drop(columns=list(WALL_CLOCK_COLUMNS), errors="ignore"))  # fmt: skip
     assert len(pd.read_parquet(a / "searches.parquet")) == 2 * 2 * 3  # 2 algorithms × 2 iterations × T = 3
     assert len(pd.read_parquet(a / "ladder.parquet")) == 3 + 2 * 3  # 3 references, 2 algorithms × 3 π_i
-    same_bytes = ("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet", "ladder.parquet")
-    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.name in same_bytes)
-    assert len(files) == 2 * 3 * 4 + 2  # 2 algorithms × 3 iterations × dataset, θ, π, trial rows; trials, ladder
-    for f in files:
-        assert hashlib.sha256((a / f).read_bytes()).digest() == hashlib.sha256((b / f).read_bytes()).digest(), f
-    for algorithm in ("pistam", "baseline"):
-        done = subprocess.run(
-            [sys.executable, "-m", "rerun", "rrd", "compare", str(tmp_path / "rec-one" / f"{algorithm}.rrd"),
-             str(tmp_path / "rec-dask" / f"{algorithm}.rrd")], capture_output=True, text=True,
-        )  # fmt: skip
-        assert done.returncode == 0, done.stderr[-2000:]
+    assert_same_runs(
+        a,
+        b,
+        (tmp_path / "rec-one", tmp_path / "rec-dask"),
+        tables=("trials", "searches", "iterations", "ladder"),
+        same_bytes=("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet", "ladder.parquet"),
+        n_files=2 * 3 * 4 + 2,  # 2 algorithms × 3 iterations × dataset, θ, π, trial rows; trials, ladder
+    )
