@@ -82,6 +82,16 @@ _OPEN: list[Engine] = []
 
 
 @contextmanager
+def _registered(opened: Engine) -> Iterator[Engine]:
+    """``opened``, findable by nested ``engine`` calls while the block runs."""
+    _OPEN.append(opened)
+    try:
+        yield opened
+    finally:
+        _OPEN.remove(opened)
+
+
+@contextmanager
 def engine(workers: int | None = None, dask: str | None = None) -> Iterator[Engine]:
     """An engine for ``workers`` processes (None: every core) or for Dask ``dask`` ("local" or tcp://HOST:PORT).
 
@@ -99,12 +109,8 @@ def engine(workers: int | None = None, dask: str | None = None) -> Iterator[Engi
             yield open_engine
             return
     if dask is None:
-        opened = Engine("sequential" if n == 1 else "loky", n)
-        _OPEN.append(opened)
-        try:
+        with _registered(Engine("sequential" if n == 1 else "loky", n)) as opened:
             yield opened
-        finally:
-            _OPEN.remove(opened)
         return
     import distributed
 
@@ -119,12 +125,8 @@ def engine(workers: int | None = None, dask: str | None = None) -> Iterator[Engi
             raise ConnectionError(f"cannot reach the Dask scheduler at {dask}: {error}") from None
     try:
         cores = sum(client.ncores().values())
-        opened = Engine("dask", n if dask == "local" else max(1, cores), dask, client)
-        _OPEN.append(opened)
-        try:
+        with _registered(Engine("dask", n if dask == "local" else max(1, cores), dask, client)) as opened:
             yield opened
-        finally:
-            _OPEN.remove(opened)
     finally:
         client.close()
         if cluster is not None:
