@@ -49,6 +49,12 @@ class Config:
     """How ε changes over the iterations i = 1…N (``pistam.loop.epsilon_at``): "constant" — ε in every
     iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
     when the number of iterations increases": explore first, then follow θ more as it is learnt)."""
+    afforded_top: int = 0
+    """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
+    k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
+    actions are afforded per state, and θ's most afforded action is the all-legal search's choice at only
+    20–27 % of the baseline's states (θ_2, θ_3 of the default run); its six most afforded hold it at 64–74 %,
+    so with a smaller ε the search expands as many actions and its best legal action is more often the best."""
     exploration: float = 0.05
     """C of Eq. 1. Rewards of sibling actions differ by ~0.005–0.05 per step here, so C is on that scale."""
     final_exploration: float | None = 0.0
@@ -254,6 +260,7 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
     "k_max": (1, 50),
     "policy_k_max": (1, 50),
     "max_steps": (1, 100_000),
+    "afforded_top": (0, 27),
 }
 """Integer fields and their inclusive bounds. The upper bounds keep a run feasible on one machine (a k_max of
 10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""

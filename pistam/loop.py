@@ -131,15 +131,18 @@ def epsilon_at(config: Config, iteration: int) -> float:
     return config.epsilon if config.epsilon_schedule == "constant" else config.epsilon / iteration
 
 
-def legal_function(algorithm: str, theta: Theta | None, *, epsilon: float, rng: np.random.Generator) -> LegalFn:
-    """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM, all 27 for the baseline."""
+def legal_function(
+    algorithm: str, theta: Theta | None, *, epsilon: float, rng: np.random.Generator, top: int = 0
+) -> LegalFn:
+    """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM (at least the ``top`` most afforded
+    actions legal by affordance when ``top`` > 0), all 27 for the baseline."""
     if algorithm == "baseline":
         everyone = all_legal(N_ACTIONS)
         return lambda features: everyone
     if algorithm != "pistam":
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     return lambda features: legal_actions(
-        log_affordances(theta, features), epsilon=epsilon, rng=rng, n_actions=N_ACTIONS
+        log_affordances(theta, features), epsilon=epsilon, rng=rng, n_actions=N_ACTIONS, top=top
     )
 
 
@@ -189,7 +192,7 @@ def search_state(
     epsilon = epsilon_at(config, iteration) if epsilon is None else epsilon
     return search(
         sim,
-        legal_function(algorithm, theta, epsilon=epsilon, rng=rng),
+        legal_function(algorithm, theta, epsilon=epsilon, rng=rng, top=config.afforded_top),
         rng,
         horizon=config.horizon,
         exploration=config.exploration,

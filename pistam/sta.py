@@ -274,8 +274,14 @@ class LegalSet:
         return np.flatnonzero(self.mask)
 
 
-def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator, n_actions: int | None = None) -> LegalSet:
+def legal_actions(
+    log_f, *, epsilon: float, rng: np.random.Generator, n_actions: int | None = None, top: int = 0
+) -> LegalSet:
     """Legal actions by Eq. 2: ``lambda = 1/2 max_a f_a(s)``, legal iff ``f_a > lambda``.
+
+    ``top`` k > 0 lowers λ to the k-th largest f_a(s) where that is below ½ f_max, so that at least the k most
+    afforded actions are legal by affordance (ties at the k-th value included; inactive actions, f = 0, never
+    are); 0 is Eq. 2 alone.
 
     ``log_f (A,)`` from ``log_affordances`` (compared in log space:
     ``log f_a > max log f - log 2``). Every action not legal by affordance is made
@@ -297,9 +303,18 @@ def legal_actions(log_f, *, epsilon: float, rng: np.random.Generator, n_actions:
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon}")
     n = len(log_f)
-    top = float(np.maximum.reduce(log_f))
-    log_threshold = top - _LOG_2 if top > -np.inf else -np.inf
+    if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or not 0 <= top <= n:
+        raise ValueError(f"top must be an int in [0, {n}] (the number of actions), got {top!r}")
+    best = float(np.maximum.reduce(log_f))
+    log_threshold = best - _LOG_2 if best > -np.inf else -np.inf
     by_affordance = log_f > log_threshold  # all False when every action is -inf
+    active = log_f[log_f > -np.inf]
+    if top > 0 and active.size:  # the k-th largest of the active actions (all of them when fewer are active)
+        k = min(top, active.size)
+        kth = float(np.partition(active, active.size - k)[active.size - k])
+        if kth <= log_threshold:
+            by_affordance |= log_f >= kth
+            log_threshold = kth
     by_random = (rng.random(n) < epsilon) & ~by_affordance
     if not (by_affordance.any() or by_random.any()):
         by_random[rng.integers(n)] = True

@@ -261,6 +261,31 @@ def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
         assert np.array_equal(a.actions, b.actions) and np.array_equal(a.values, b.values)
 
 
+def test_afforded_top_makes_the_k_most_afforded_actions_legal_in_every_search_node():
+    from pistam.datasets import config_dataset
+    from pistam.env.simulator import HandoverSimulator
+    from pistam.loop import fit_models, search_state
+
+    config = Config.quick(epsilon=0.0, simulations_per_legal=1)
+    _, theta = fit_models(config_dataset(config), config, 0)
+    env = config.make_env()
+    env.reset(seed=3)
+    sim = HandoverSimulator(env)
+    expanded = {}
+    for k in (0, 5):
+        chosen = config.replace(afforded_top=k)
+        result = search_state(sim, chosen, "pistam", theta, iteration=1, t=1, record_trace=True)
+        for level in result.trace:
+            reason = level.root_legal.reason
+            assert (reason == 2).sum() == 0  # ε = 0: nothing is legal by chance
+            assert (reason == 1).sum() >= max(k, 1)
+        expanded[k] = result.expanded_affordance
+    assert expanded[5] > expanded[0]
+    assert Config().afforded_top == 0  # Eq. 2 alone is the default
+    with pytest.raises(ValueError, match="afforded_top must be an int in"):
+        Config(afforded_top=28)
+
+
 class _RollinLog(Observer):
     """Keeps each roll-in step's action and each search's a*_1, by t."""
 

@@ -188,6 +188,29 @@ def test_lambda_rule_exactly_half_the_max():
     assert [sta.REASON_NAMES[r] for r in legal.reason] == ["affordance"] * 2 + ["none"] * 3
 
 
+def test_top_k_lowers_lambda_to_the_kth_largest_affordance():
+    log_f = np.array([-1.0, 0.0, -5.0, -3.0, -np.inf, -3.0, -0.2])
+    rng = np.random.default_rng(0)
+    paper = sta.legal_actions(log_f, epsilon=0.0, rng=rng)
+    np.testing.assert_array_equal(paper.legal_indices, [1, 6])  # Eq. 2: within log 2 of the best
+    three = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=3)
+    np.testing.assert_array_equal(three.legal_indices, [0, 1, 6])
+    assert three.log_threshold == -1.0 and set(three.reason[three.mask]) == {sta.REASON_AFFORDANCE}
+    tie = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=4)  # the 4th value, -3, is shared by two actions
+    np.testing.assert_array_equal(tie.legal_indices, [0, 1, 3, 5, 6])
+    one = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=1)  # Eq. 2's set already holds the top one
+    np.testing.assert_array_equal(one.legal_indices, [1, 6])
+    assert one.log_threshold == pytest.approx(-np.log(2))
+    every = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=7)  # an inactive (-inf) action is never afforded
+    np.testing.assert_array_equal(every.legal_indices, [0, 1, 2, 3, 5, 6])
+    r1, r2 = np.random.default_rng(3), np.random.default_rng(3)
+    sta.legal_actions(log_f, epsilon=0.5, rng=r1, top=3)
+    sta.legal_actions(log_f, epsilon=0.5, rng=r2)
+    assert r1.random() == r2.random()  # the ε stream does not depend on k
+    with pytest.raises(ValueError, match=r"top must be an int in \[0, 7\]"):
+        sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=8)
+
+
 def test_epsilon_one_makes_everything_legal():
     log_f = np.array([0.0, -5.0, -np.inf, -1.0])
     legal = sta.legal_actions(log_f, epsilon=1.0, rng=np.random.default_rng(0))
