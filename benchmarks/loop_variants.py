@@ -59,6 +59,7 @@ VARIANTS: dict[str, dict] = {
     "top4": dict(afforded_top=4, epsilon=0.15),
     "top6-hgb": dict(afforded_top=6, epsilon=0.1, policy="hist_gradient_boosting"),
     "top6-decay-hgb": dict(afforded_top=6, epsilon_schedule="decay", policy="hist_gradient_boosting"),
+    "decay-hgb": dict(epsilon_schedule="decay", policy="hist_gradient_boosting"),
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
     "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),
