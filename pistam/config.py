@@ -45,16 +45,22 @@ class Config:
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3
     """ε, probability that an action under the affordance threshold is made legal anyway (paper: 0.3)."""
-    epsilon_schedule: str = "constant"
+    epsilon_schedule: str = "decay"
     """How ε changes over the iterations i = 1…N (``pistam.loop.epsilon_at``): "constant" — ε in every
     iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
-    when the number of iterations increases": explore first, then follow θ more as it is learnt)."""
-    afforded_top: int = 0
+    when the number of iterations increases": explore first, then follow θ more as it is learnt). Decay is
+    the default together with ``afforded_top`` (measured there); alone it does not help (gradient boosting as
+    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε)."""
+    afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
     actions are afforded per state, and θ's most afforded action is the all-legal search's choice at only
-    20–27 % of the baseline's states (θ_2, θ_3 of the default run); its six most afforded hold it at 64–74 %,
-    so with a smaller ε the search expands as many actions and its best legal action is more often the best."""
+    20–27 % of the baseline's states (θ_2, θ_3 of a run); its six most afforded hold it at 64–74 %. With ε
+    decaying (0.3, 0.15, 0.1) the searches of iteration 3 expand fewer actions than Eq. 2 with ε = 0.3, and
+    their best legal action is more often the best. Measured over seeds 0–3 (π_3 of π-STAM, README): GMM
+    0.594 ± 0.07 against 0.523 ± 0.03 with Eq. 2 and constant ε; gradient boosting 0.704 ± 0.02 (12/40
+    handovers) against 0.600 ± 0.18 (13/40). With constant ε = 0.1 instead of the decay, iteration 1 (θ_0
+    fitted on D0's random labels) explores too little: gradient boosting, seed 0, 0.612 with 0/10."""
     exploration: float = 0.05
     """C of Eq. 1. Rewards of sibling actions differ by ~0.005–0.05 per step here, so C is on that scale."""
     final_exploration: float | None = 0.0

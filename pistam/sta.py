@@ -312,9 +312,9 @@ def legal_actions(
     if top > 0 and active.size:  # the k-th largest of the active actions (all of them when fewer are active)
         k = min(top, active.size)
         kth = float(np.partition(active, active.size - k)[active.size - k])
-        if kth <= log_threshold:
-            by_affordance |= log_f >= kth
-            log_threshold = kth
+        if kth <= log_threshold:  # λ just below the k-th value, so that "f_a > λ" still reads as Eq. 2
+            log_threshold = float(np.nextafter(kth, -np.inf))
+            by_affordance = log_f > log_threshold
     by_random = (rng.random(n) < epsilon) & ~by_affordance
     if not (by_affordance.any() or by_random.any()):
         by_random[rng.integers(n)] = True

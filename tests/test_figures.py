@@ -80,10 +80,13 @@ def test_expanded_bars_are_the_mean_per_search(experiment):
     means = searches.groupby(["algorithm", "iteration"]).mean(numeric_only=True)
     pistam = means.loc["pistam"]
     by_reason = axes["by_reason"]
-    np.testing.assert_array_equal(
-        _heights(_container(by_reason, "by affordance (Eq. 2)")), pistam["expanded_affordance"].to_numpy()
+    # The figure averages the searches in its own order: equal up to rounding.
+    np.testing.assert_allclose(
+        _heights(_container(by_reason, "by affordance (Eq. 2)")), pistam["expanded_affordance"].to_numpy(), rtol=1e-12
     )
-    np.testing.assert_array_equal(_heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy())
+    np.testing.assert_allclose(
+        _heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy(), rtol=1e-12
+    )
     for algorithm in ("pistam", "baseline"):
         bars = _container(axes["total"], figures.ALGORITHM_LABELS[algorithm])
         assert len(bars) == config.iterations

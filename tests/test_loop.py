@@ -209,7 +209,7 @@ def test_new_settings_are_validated(field, value, message):
 def test_paper_literal_settings_are_all_still_accepted():
     paper = Config(
         rollout="random", backup="final", value="average", policy="gmm-raw", theta_encoding="raw",
-        policy_data="all", rollins=1, present_reach=0.0,
+        policy_data="all", rollins=1, present_reach=0.0, afforded_top=0, epsilon_schedule="constant",
     )  # fmt: skip
     assert Config.from_json(paper.to_json()) == paper
 
@@ -224,8 +224,8 @@ def test_cli_policy_flag_picks_the_classifier(tmp_path):
 def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     from pistam.loop import epsilon_at
 
-    assert Config().epsilon_schedule == "constant"
-    constant, decay = Config(epsilon=0.3), Config(epsilon=0.3, epsilon_schedule="decay")
+    assert Config().epsilon_schedule == "decay"
+    constant, decay = Config(epsilon=0.3, epsilon_schedule="constant"), Config(epsilon=0.3, epsilon_schedule="decay")
     assert [epsilon_at(constant, i) for i in range(1, 5)] == [0.3, 0.3, 0.3, 0.3]
     assert [epsilon_at(decay, i) for i in range(1, 5)] == [0.3, 0.3 / 2, 0.3 / 3, 0.3 / 4]
     assert epsilon_at(decay.replace(epsilon=0.0), 3) == 0.0
@@ -281,7 +281,7 @@ def test_afforded_top_makes_the_k_most_afforded_actions_legal_in_every_search_no
             assert (reason == 1).sum() >= max(k, 1)
         expanded[k] = result.expanded_affordance
     assert expanded[5] > expanded[0]
-    assert Config().afforded_top == 0  # Eq. 2 alone is the default
+    assert Config().afforded_top == 6 and Config(afforded_top=0).afforded_top == 0  # 0: Eq. 2 alone
     with pytest.raises(ValueError, match="afforded_top must be an int in"):
         Config(afforded_top=28)
 

@@ -41,6 +41,8 @@ def test_near_mask_and_near_any_agree_with_the_definition(a, b, s, r):
     brute = _brute_near(a, b, s, r).reshape(len(a), len(b))
     np.testing.assert_array_equal(near_mask(a, b, scale=s, rho=r), brute)
     np.testing.assert_array_equal(near_any(a, b, scale=s, rho=r), brute.any(axis=1))
+    for k in range(len(b)):  # the one-state form
+        np.testing.assert_array_equal(near_mask(a, b[k], scale=s, rho=r), brute[:, k])
     for i in range(min(len(a), len(b))):
         assert same_state(a[i], b[i], scale=s, rho=r) == brute[i, i] == same_state(b[i], a[i], scale=s, rho=r)
 

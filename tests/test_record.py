@@ -164,7 +164,7 @@ def test_each_mask_has_27_named_actions(entities, algorithm):
         assert [r > 0 for r in reason] == legal
         if algorithm == "baseline":
             assert set(reason) == {3} and threshold == [-np.inf]
-        else:  # Eq. 2: legal by affordance iff log f > log λ; the rest is legal by ε (reason random) or not
+        else:  # Eq. 2 (λ lowered to the k-th largest f): legal by affordance iff log f > log λ; else by ε or not
             by_affordance = [r == 1 for r in reason]
             assert by_affordance == [f > threshold[0] for f in log_f]
             assert set(reason) <= {0, 1, 2}

@@ -195,7 +195,8 @@ def test_top_k_lowers_lambda_to_the_kth_largest_affordance():
     np.testing.assert_array_equal(paper.legal_indices, [1, 6])  # Eq. 2: within log 2 of the best
     three = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=3)
     np.testing.assert_array_equal(three.legal_indices, [0, 1, 6])
-    assert three.log_threshold == -1.0 and set(three.reason[three.mask]) == {sta.REASON_AFFORDANCE}
+    assert three.log_threshold == np.nextafter(-1.0, -np.inf)  # f_a > λ exactly for the three
+    assert set(three.reason[three.mask]) == {sta.REASON_AFFORDANCE}
     tie = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=4)  # the 4th value, -3, is shared by two actions
     np.testing.assert_array_equal(tie.legal_indices, [0, 1, 3, 5, 6])
     one = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=1)  # Eq. 2's set already holds the top one
