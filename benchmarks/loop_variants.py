@@ -67,6 +67,7 @@ VARIANTS: dict[str, dict] = {
     "decay-hgb": dict(epsilon_schedule="decay", policy="hist_gradient_boosting"),
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
+    "joint-hgb": dict(affordance="joint", policy="hist_gradient_boosting"),
     "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),
     "long-rollins": dict(rollins=3, rollin_steps=60),
     "long-rollins-rf": dict(rollins=3, rollin_steps=60, policy="random_forest"),

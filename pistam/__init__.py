@@ -1,8 +1,16 @@
 """π-STAM: Policy Improvement with Spatio-Temporal Affordance Maps (Riccio, Capobianco, Nardi).
 
-``import pistam`` registers the Gymnasium environment ``pistam/Handover-v0``.
+``import pistam`` registers the Gymnasium environment ``pistam/Handover-v0``. The public API is re-exported
+here (``__all__``) and loaded on first use, so that ``import pistam`` stays light:
+
+- the world: ``HandoverEnv``, ``ACTION_NAMES``, ``FEATURE_NAMES``, ``action_index``, ``scripted_action``;
+- a run: ``Config``, ``reproduce`` (Algorithm 1 for both algorithms, tables, figures, ladder), ``run``;
+- the steps of Algorithm 1: ``initial_dataset`` (D0), ``fit_theta`` (Eq. 3), ``log_affordances`` and
+  ``legal_actions`` (Eq. 2), ``search`` (UCT, Eq. 1), ``aggregate`` (step 3), ``make_policy`` (π);
+- looking at it: ``evaluate``, ``ladder`` (the reference ladder), ``affordance_heatmaps``, ``RerunObserver``.
 """
 
+import importlib
 import os
 
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
@@ -14,3 +22,39 @@ __version__ = "0.1.0"
 
 if "pistam/Handover-v0" not in gym.registry:
     gym.register(id="pistam/Handover-v0", entry_point="pistam.env.handover:HandoverEnv")
+
+_EXPORTS = {
+    "HandoverEnv": "pistam.env",
+    "ACTION_NAMES": "pistam.env",
+    "FEATURE_NAMES": "pistam.env",
+    "action_index": "pistam.env",
+    "scripted_action": "pistam.env.scripted",
+    "Config": "pistam.config",
+    "reproduce": "pistam.experiment",
+    "run": "pistam.loop",
+    "initial_dataset": "pistam.datasets",
+    "Theta": "pistam.sta",
+    "fit_theta": "pistam.sta",
+    "log_affordances": "pistam.sta",
+    "legal_actions": "pistam.sta",
+    "search": "pistam.uct",
+    "aggregate": "pistam.aggregation",
+    "make_policy": "pistam.policy",
+    "evaluate": "pistam.evaluate",
+    "ladder": "pistam.ladder",
+    "affordance_heatmaps": "pistam.heatmaps",
+    "RerunObserver": "pistam.record",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'pistam' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name]), name)
+    globals()[name] = value  # later lookups skip __getattr__
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
