@@ -1,6 +1,6 @@
 """``pistam`` command line.
 
-- ``pistam reproduce`` — π-STAM and the baseline with the paper's settings; tables, figures, recordings.
+- ``pistam reproduce`` — π-STAM and the baseline with the defaults of pistam/config.py; tables, figures, recordings.
 - ``pistam train`` — one algorithm (π-STAM or the baseline) on a config.
 - ``pistam evaluate`` — the reference ladder (random, stand-still, scripted, UCT as the controller) and every
   saved π_i of a run folder, on the run's trial seeds; writes ``ladder.parquet``.
@@ -237,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, helptext in (
-        ("reproduce", "run π-STAM and the baseline with the paper's settings; write tables, figures, recordings"),
+        ("reproduce", "run π-STAM and the baseline (pistam/config.py defaults); write tables, figures, recordings"),
         ("train", "run one algorithm (--algorithm) and write its tables, figures and recording"),
     ):
         p = sub.add_parser(name, help=helptext)
