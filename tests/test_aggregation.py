@@ -112,3 +112,100 @@ def test_a_large_dataset_keeps_its_rows_and_replaces_its_near_copies():
     out = aggregate(big, new, feature_names=names, scale=np.ones(40), rho=0.5)
     assert len(out) == 10_000  # the 400 near copies replaced the originals
     assert (out["action"].to_numpy()[-400:] == 0).all()
+
+
+def _brute_keep_latest(x: np.ndarray, scale: np.ndarray, rho: float) -> np.ndarray:
+    return np.array(
+        [not (np.max(np.abs(x[j + 1 :] - x[j]) / scale, axis=1, initial=0.0) < rho).any() for j in range(len(x))]
+    )
+
+
+def test_deduplicate_in_chunks_keeps_the_latest_of_each_near_group():
+    """3 000 rows × 3 features are compared in chunks of 466 rows; the result is the row-by-row definition."""
+    rng = np.random.default_rng(4)
+    x = np.round(rng.uniform(0, 6, size=(3000, 3)) * 2) / 2  # a lattice: many exact and near repeats
+    out = deduplicate(frame(x, np.arange(3000) % 27, row=np.arange(3000)), feature_names=NAMES, scale=SCALE, rho=0.6)
+    expected = np.flatnonzero(_brute_keep_latest(x, SCALE, 0.6))
+    np.testing.assert_array_equal(out["row"].to_numpy(), expected)
+    assert 0 < len(out) < 3000 and list(out.index) == list(range(len(out)))
+
+
+def test_unsigned_integer_feature_columns_are_compared_as_numbers():
+    """Rows 0 and 1 differ by one unit in x (0.25 steps); subtracting uint8 values would wrap around to 255."""
+    x = np.array([[0, 0, 0], [1, 0, 0], [9, 9, 9]], dtype=np.uint8)
+    small = pd.DataFrame({name: x[:, j] for j, name in enumerate(NAMES)}).assign(action=[0, 1, 2])
+    scale = np.array([4.0, 4.0, 4.0])
+    assert list(deduplicate(small, feature_names=NAMES, scale=scale, rho=0.5)["action"]) == [1, 2]
+    out = aggregate(small.iloc[[1]], small.iloc[[0]], feature_names=NAMES, scale=scale, rho=0.5)
+    assert list(out["action"]) == [0]
+
+
+def test_both_empty_give_an_empty_dataset_with_the_columns():
+    empty = frame(np.zeros((0, 3)), np.zeros(0, int))
+    out = aggregate(empty, empty, feature_names=NAMES, scale=SCALE, rho=0.5)
+    assert len(out) == 0 and list(out.columns) == [*NAMES, "action"] and isinstance(out.index, pd.RangeIndex)
+
+
+def test_check_dataset_names_the_frame_and_the_problem():
+    from pistam.aggregation import check_dataset
+
+    good = frame([[0, 0, 0], [1, 1, 1]], [0, 26])
+    check_dataset(good, NAMES, n_actions=27)  # 0 and 26 are both in [0, 27)
+    check_dataset(good.iloc[:0], NAMES, n_actions=27)
+    cases = [
+        (lambda: check_dataset([1], NAMES), TypeError, "dataset must be a pandas DataFrame, got a list|got list"),
+        (
+            lambda: check_dataset(good.drop(columns="x"), NAMES),
+            KeyError,
+            r"dataset lacks columns \['x'\].*pairs_to_frame",
+        ),
+        (lambda: check_dataset(good.drop(columns="x"), NAMES, "D_new"), KeyError, r"D_new lacks columns"),
+        (
+            lambda: check_dataset(good.assign(y=True), NAMES),
+            ValueError,
+            r"dataset column 'y' must hold numbers, got dtype bool",
+        ),
+        (lambda: check_dataset(good.assign(z=np.inf), NAMES), ValueError, r"dataset column 'z' holds NaN or inf"),
+        (
+            lambda: check_dataset(good.assign(action=True), NAMES),
+            ValueError,
+            r"'action' must hold integer action indices, got dtype bool",
+        ),
+        (
+            lambda: check_dataset(good.assign(action=27), NAMES, n_actions=27),
+            ValueError,
+            r"must lie in \[0, 27\), got \[27, 27\]",
+        ),
+        (lambda: check_dataset(good.assign(action=[-1, 3]), NAMES, n_actions=27), ValueError, r"got \[-1, 3\]"),
+    ]
+    for call, error, message in cases:
+        with pytest.raises(error, match=message):
+            call()
+    with pytest.raises(ValueError, match=r"scale has 2 entries but states have 3 features"):
+        deduplicate(good, feature_names=NAMES, scale=np.ones(2), rho=0.5)
+    with pytest.raises(ValueError, match=r"rho must be finite"):
+        deduplicate(good, feature_names=NAMES, scale=SCALE, rho=-1.0)
+
+
+def test_pairs_to_frame_and_deduplicate_name_each_bad_input():
+    x = np.zeros((2, 3))
+    cases = [
+        (lambda: pairs_to_frame(x, np.zeros(3, int), NAMES), r"actions must have shape \(2,\), got \(3,\)"),
+        (lambda: pairs_to_frame(x, np.array([0.0, 0.5]), NAMES), r"^actions must be integer action indices$"),
+        (lambda: pairs_to_frame(x, np.zeros(2, int), ["x", "x", "z"]), r"feature_names must be unique .*'action'"),
+        (lambda: pairs_to_frame(x, np.zeros(2, int), ["x", "y", "action"]), r"must not include 'action', got"),
+        (lambda: pairs_to_frame(x, np.zeros(2, int), NAMES, t=[1, 2, 3]), r"metadata 't' .* shape \(2,\), got \(3,\)"),
+        (lambda: pairs_to_frame(np.zeros(3), np.zeros(3, int), NAMES), r"states must have shape \(n, 3\)"),
+        (
+            lambda: aggregate(frame(x, [0, 1]), frame(x, [0, 1]), feature_names=NAMES, scale=np.ones(2), rho=0.5),
+            r"scale has 2 entries but states have 3",
+        ),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message):
+            call()
+    with pytest.raises(KeyError, match=r"dataset lacks columns \['z'\]"):
+        deduplicate(frame(x, [0, 1]).drop(columns="z"), feature_names=NAMES, scale=SCALE, rho=0.5)
+    assert list(pairs_to_frame(np.array([[1, 2, 3]]), [4], NAMES).dtypes) == [np.float64] * 3 + [np.int64]
+    out = deduplicate(frame([[0, 0, 0], [0, 0, 0], [5, 5, 5]], [1, 2, 3]), feature_names=NAMES, scale=SCALE, rho=0.5)
+    assert list(out.columns) == [*NAMES, "action"] and list(out.index) == [0, 1] and list(out.action) == [2, 3]
