@@ -7,7 +7,9 @@ here (``__all__``) and loaded on first use, so that ``import pistam`` stays ligh
 - a run: ``Config``, ``reproduce`` (Algorithm 1 for both algorithms, tables, figures, ladder), ``run``;
 - the steps of Algorithm 1: ``initial_dataset`` (D0), ``fit_theta`` (Eq. 3), ``log_affordances`` and
   ``legal_actions`` (Eq. 2), ``search`` (UCT, Eq. 1), ``aggregate`` (step 3), ``make_policy`` (π);
-- looking at it: ``evaluate``, ``ladder`` (the reference ladder), ``affordance_heatmaps``, ``RerunObserver``.
+- looking at it: ``affordance_heatmaps``, ``RerunObserver``; trials and the reference ladder are the modules
+  ``pistam.evaluate`` and ``pistam.ladder`` (a submodule's name cannot also be a re-exported function: importing
+  the submodule rebinds the package attribute).
 """
 
 import importlib
@@ -40,8 +42,6 @@ _EXPORTS = {
     "search": "pistam.uct",
     "aggregate": "pistam.aggregation",
     "make_policy": "pistam.policy",
-    "evaluate": "pistam.evaluate",
-    "ladder": "pistam.ladder",
     "affordance_heatmaps": "pistam.heatmaps",
     "RerunObserver": "pistam.record",
 }

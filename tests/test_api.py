@@ -19,6 +19,14 @@ def test_every_public_name_resolves_to_the_module_object(name):
     assert name in dir(pistam)
 
 
+def test_no_public_name_is_also_a_submodule():
+    """``import pistam.X`` rebinds ``pistam.X`` to the module, so a re-exported ``X`` must not be a module name."""
+    import pkgutil
+
+    modules = {m.name for m in pkgutil.iter_modules(pistam.__path__)}
+    assert modules and not modules & set(pistam.__all__)
+
+
 def test_an_unknown_name_is_an_attribute_error():
     with pytest.raises(AttributeError, match="no attribute 'Reproduce'"):
         pistam.Reproduce  # noqa: B018
