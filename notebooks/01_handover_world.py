@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from pistam.config import Config
-from pistam.env import ACTIONS, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv
+from pistam.env import ACTIONS, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv, action_index
 from pistam.env.handover import GRASP_RADIUS
 from pistam.env.scripted import scripted_action
 from pistam.evaluate import run_trial
@@ -81,7 +81,7 @@ print(f"R(s0) = {env.reward(obs):.3f};  grasp radius {GRASP_RADIUS * 100:.1f} cm
 # %%
 process = env.attention_process
 steps = 60 if FAST else 300
-looking = [env.step(len(ACTIONS) - 1)[0][FEATURE_NAMES.index("attention")] for _ in range(steps)]
+looking = [env.step(action_index("B-N"))[0][FEATURE_NAMES.index("attention")] for _ in range(steps)]
 print(
     f"p(look away) = {process.p_look_away}, p(look back) = {process.p_look_back}, "
     f"stationary eye contact {process.stationary:.2f}; observed {np.mean(looking):.2f} over {steps} steps"

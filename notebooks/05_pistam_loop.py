@@ -24,7 +24,7 @@ from pistam.datasets import config_dataset
 from pistam.loop import run
 from pistam.record import RerunObserver, show_inline
 
-config = (Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)).replace(record=True)
+config = Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)  # recording is on by default
 d0 = config_dataset(config)
 print(config)
 
