@@ -54,13 +54,14 @@ class Config:
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
-    actions are afforded per state, and θ's most afforded action is the all-legal search's choice at only
-    20–27 % of the baseline's states (θ_2, θ_3 of a run); its six most afforded hold it at 64–74 %. With ε
-    decaying (0.3, 0.15, 0.1) the searches of iteration 3 expand fewer actions than Eq. 2 with ε = 0.3, and
-    their best legal action is more often the best. Measured over seeds 0–3 (π_3 of π-STAM, README): GMM
-    0.594 ± 0.07 against 0.523 ± 0.03 with Eq. 2 and constant ε; gradient boosting 0.704 ± 0.02 (12/40
-    handovers) against 0.600 ± 0.18 (13/40). With constant ε = 0.1 instead of the decay, iteration 1 (θ_0
-    fitted on D0's random labels) explores too little: gradient boosting, seed 0, 0.612 with 0/10."""
+    actions are afforded per state, and they hold the all-legal search's choice at only 14–27 % of the
+    baseline's states (θ_2, θ_3 of two runs, benchmarks/theta_recall.py); θ's six most afforded hold it at
+    55–74 %. With ε decaying (0.3, 0.15, 0.1) the searches of iteration 3 expand fewer actions than Eq. 2
+    with ε = 0.3, and their best legal action is more often the best. Measured over seeds 0–3 (π_3 of
+    π-STAM, README): GMM 0.594 ± 0.07 against 0.523 ± 0.03 with Eq. 2 and constant ε; gradient boosting
+    0.704 ± 0.02 (12/40 handovers) against 0.600 ± 0.18 (13/40). With constant ε = 0.1 instead of the
+    decay, iteration 1 (θ_0 fitted on D0's random labels) explores too little: gradient boosting, seed 0,
+    0.612 with 0/10."""
     exploration: float = 0.05
     """C of Eq. 1. Rewards of sibling actions differ by ~0.005–0.05 per step here, so C is on that scale."""
     final_exploration: float | None = 0.0

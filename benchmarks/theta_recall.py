@@ -1,0 +1,60 @@
+"""How often does θ make the all-legal search's choice legal? Eq. 2's λ against θ's k most afforded actions.
+
+At the baseline's searched states of a finished run (the best action of all 27, by UCT), takes π-STAM's θ_i of
+the same run and counts, for Eq. 2's λ = ½ f_max and for the k most afforded actions, how many actions are
+afforded per state and how often the baseline's choice is among them; then adds ε's random draw (each other
+action legal with probability ε) to give the legal actions per state and how often the choice is legal. This
+is the measurement behind ``Config.afforded_top`` (README, "The legal actions").
+
+    python benchmarks/theta_recall.py data/runs/reproduce [--thetas 2,3]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pistam.env import FEATURE_NAMES, N_ACTIONS
+from pistam.sta import Theta, legal_actions, log_affordances
+
+RULES = (("Eq. 2", 0, 0.3), ("4 most afforded", 4, 0.15), ("6 most afforded", 6, 0.1), ("8 most afforded", 8, 0.1))
+"""(name, k, ε): k = 0 is Eq. 2 alone; ε is the one whose legal actions per state are comparable."""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--thetas", default="2,3", help="comma-separated iterations i of π-STAM's θ_i")
+    args = parser.parse_args()
+    last = sorted((args.run / "baseline").glob("iteration_*"))[-1]
+    data = pd.read_parquet(last / "dataset.parquet")
+    data = data[data["source"] == "uct"]
+    states, chosen = data[list(FEATURE_NAMES)].to_numpy(), data["action"].to_numpy()
+    print(f"{len(chosen)} searched states of the baseline ({last.name})")
+    rows = []
+    for i in (int(v) for v in args.thetas.split(",")):
+        log_f = log_affordances(Theta.load(args.run / "pistam" / f"iteration_{i:02d}" / "theta.npz"), states)
+        never = np.random.default_rng(0)  # ε = 0: the draw never makes an action legal
+        for name, k, epsilon in RULES:
+            afforded = np.array([legal_actions(row, epsilon=0.0, rng=never, top=k).mask for row in log_f])
+            hit = afforded[np.arange(len(chosen)), chosen]
+            n = afforded.sum(axis=1).mean()
+            rows.append(
+                dict(
+                    theta=i,
+                    rule=name,
+                    afforded_per_state=n,
+                    choice_afforded=hit.mean(),
+                    epsilon=epsilon,
+                    legal_per_state=n + epsilon * (N_ACTIONS - n),
+                    choice_legal=hit.mean() + epsilon * (1.0 - hit.mean()),
+                )
+            )
+    print(pd.DataFrame(rows).to_string(index=False, float_format="%.3f"))
+
+
+if __name__ == "__main__":
+    main()
