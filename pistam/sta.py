@@ -307,14 +307,13 @@ def legal_actions(
         raise ValueError(f"top must be an int in [0, {n}] (the number of actions), got {top!r}")
     best = float(np.maximum.reduce(log_f))
     log_threshold = best - _LOG_2 if best > -np.inf else -np.inf
-    by_affordance = log_f > log_threshold  # all False when every action is -inf
     active = log_f[log_f > -np.inf]
     if top > 0 and active.size:  # the k-th largest of the active actions (all of them when fewer are active)
         k = min(top, active.size)
         kth = float(np.partition(active, active.size - k)[active.size - k])
-        if kth <= log_threshold:  # λ just below the k-th value, so that "f_a > λ" still reads as Eq. 2
-            log_threshold = float(np.nextafter(kth, -np.inf))
-            by_affordance = log_f > log_threshold
+        # λ just below the k-th value where that is lower, so that "f_a > λ" still reads as Eq. 2
+        log_threshold = min(log_threshold, float(np.nextafter(kth, -np.inf)))
+    by_affordance = log_f > log_threshold  # all False when every action is -inf
     by_random = (rng.random(n) < epsilon) & ~by_affordance
     if not (by_affordance.any() or by_random.any()):
         by_random[rng.integers(n)] = True
