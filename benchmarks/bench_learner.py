@@ -57,7 +57,7 @@ def dagger(name: str, config: Config, *, demos: int, rounds: int, rollins: int, 
                 xs += s
                 ys += a
         started = time.perf_counter()
-        policy = make_policy(name, k_max=config.policy_k_max, reg_covar=config.reg_covar, random_state=r).fit(
+        policy = make_policy(name, k_max=config.policy_k_max, reg_covar=config.policy_reg_covar, random_state=r).fit(
             np.array(xs), np.array(ys)
         )
         fitted = time.perf_counter()
@@ -87,10 +87,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=60)
     parser.add_argument("--classifiers", default=",".join(CLASSIFIERS))
     parser.add_argument("--k-max", type=int, default=Config.policy_k_max, help="most components per class (GMMs)")
-    parser.add_argument("--reg-covar", type=float, default=Config.reg_covar, help="covariance regularisation (GMMs)")
+    parser.add_argument(
+        "--reg-covar", type=float, default=Config.policy_reg_covar, help="covariance regularisation (GMMs)"
+    )
     parser.add_argument("--out", help="write the table to this parquet file")
     args = parser.parse_args()
-    config = Config(policy_k_max=args.k_max, reg_covar=args.reg_covar)
+    config = Config(policy_k_max=args.k_max, policy_reg_covar=args.reg_covar)
     rows = []
     for name in args.classifiers.split(","):
         rows += dagger(name, config, demos=args.demos, rounds=args.rounds, rollins=args.rollins, steps=args.steps)

@@ -54,7 +54,9 @@ def main() -> None:
         for name in names:
             fits = [(lb, y, f) for lb, y in (("search", uct), ("teacher", teacher)) for f in fit_seeds]
             for labels, y, fit_seed in fits:
-                policy = make_policy(name, k_max=config.policy_k_max, reg_covar=config.reg_covar, random_state=fit_seed)
+                policy = make_policy(
+                    name, k_max=config.policy_k_max, reg_covar=config.policy_reg_covar, random_state=fit_seed
+                )
                 policy.fit(x, y)
                 trials = evaluate(env, greedy(policy), seeds=seeds, steps=config.trial_steps)
                 row = dict(

@@ -113,10 +113,15 @@ class Config:
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
     there are any (D0's random labels then shape θ but no longer the policy). With "all", D0's 270 random
     labels sit where every roll-in starts and the policy keeps choosing random actions there (README)."""
-    theta_data: str = "all"
+    theta_data: str = "searched"
     """What θ_i (Eq. 3) is fitted on: "all" of D (the paper), or "searched" — only the UCT-labelled pairs once
     there are any, so that D0's random labels, which all sit around Δ, stop making every action afforded
-    there (an action no search has chosen is then legal only through ε)."""
+    there (an action no search has chosen is then legal only through ε). A D0 that is prior knowledge
+    (``prior`` "eye_contact" or "demonstrations") stays in θ's data either way. With "all", the action the
+    end of the task needs, closing the hand, keeps the mixture of its ten random D0 states at Δ: at the
+    states where the all-legal search closed a hand, θ_3 ranked it last of 27 at 13 of 16 (4 000–6 800 nats
+    below the most afforded action), so π-STAM's searches close a hand only where ε makes it legal. With
+    ``rollin_expert`` 0.5, "searched" raised the heat-map statements and kept the reward (seeds 0–3, README)."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
@@ -124,10 +129,14 @@ class Config:
     searches chose most often there (body-forward, whose states spread over the whole approach), so the
     action the search needs is legal only through ε. Measured (seed 0, π_3 of π-STAM): "joint" 0.521 with 0/10
     handovers against 0.515 with 0/10, so the paper's likelihood stays the default."""
-    rollin_expert: float = 0.0
+    rollin_expert: float = 0.5
     """β of DAgger's roll-in mixture π̃ = β π* + (1 − β) π̂: the probability that a roll-in step takes the search's
-    a*_1 at the previous state instead of π̃_{i-1}'s action (0: Algorithm 1, the roll-in follows π̃_{i-1} only).
-    With β > 0 each roll-in searches as it goes, so the roll-ins, not the searches, run on the workers."""
+    a*_1 at the previous state instead of π̃_{i-1}'s action (0: the roll-in follows π_{i-1} alone; Algorithm 1
+    writes π̃_{i-1}, the mixture's name in the work it builds on, and gives no β). With β > 0 each roll-in
+    searches as it goes, so the roll-ins, not the searches, run on the workers. With β = 0 the roll-ins of a
+    weak π_{i-1} seldom reach the ball: π-STAM's final dataset (seed 0) held 8 states with a hand within grasp
+    reach and 2 close labels, and no GMM fitted on it completes a handover; with β = 0.5, 58 and 28, and π_3
+    of π-STAM rose from 0.492 (0/10 handovers) to 0.690 (6/10); measured in the README."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -147,7 +156,13 @@ class Config:
     3 gives 0.704 and 3/10 (the teacher's rule is a cascade of thresholds; one Gaussian per class cuts it
     badly, a few per class less so)."""
     reg_covar: float = 1e-2
-    """Covariance regularisation of every Gaussian, in standardised feature units."""
+    """Covariance regularisation of θ's Gaussians (Eq. 3), in standardised feature units."""
+    policy_reg_covar: float = 1e-2
+    """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units (the same as θ's
+    by default). Refitted on the final datasets of runs (``benchmarks/refit_grid.py``, README), 0.1 gave a
+    mean π_3 reward of 0.599 with 26 handovers in 100 trials against 0.576 with 14 on ten runs made with
+    ``rollin_expert`` 0, but 0.563 with 4 in 30 against 0.621 with 11 on three runs of the current defaults,
+    and in the loop (seed 0) π-STAM's π_3 fell from 0.690 (6/10) to 0.550 (0/10): no clear gain."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search."""
     present_reach: float = 0.10
@@ -176,6 +191,7 @@ class Config:
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
             need(ok and low <= value <= high, name, f"a finite number in [{low}, {high}]")
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
+        need(self.policy_reg_covar > 0.0, "policy_reg_covar", "> 0")
         need(self.rho > 0.0, "rho", "> 0")
         for name, choices in _CHOICES.items():
             need(isinstance(getattr(self, name), str) and getattr(self, name) in choices, name, f"one of {choices}")
@@ -280,6 +296,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "final_exploration": (0.0, 100.0),
     "rho": (0.0, 1_000.0),
     "reg_covar": (0.0, 100.0),
+    "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
 }
 """Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration`` may be None."""

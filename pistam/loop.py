@@ -76,6 +76,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
 
     Both see all of D (Algorithm 1, Eq. 3), unless ``config.policy_data`` or ``config.theta_data`` is
     "searched": then, once searches have labelled states, that model is fitted on those pairs alone, not on D0's.
+    θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
+    into θ through D0, and only D0's random labels are dropped.
     """
     check_dataset(dataset, FEATURE_NAMES, n_actions=N_ACTIONS)
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
@@ -85,11 +87,11 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     if "source" in dataset.columns and (dataset["source"] == "uct").any():
         searched = (dataset["source"] == "uct").to_numpy()
     rows = searched if config.policy_data == "searched" else every
-    theta_rows = searched if config.theta_data == "searched" else every
+    theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
     policy = make_policy(
         config.policy,
         k_max=config.policy_k_max,
-        reg_covar=config.reg_covar,
+        reg_covar=config.policy_reg_covar,
         class_weight=None if config.class_weight == "none" else config.class_weight,
         random_state=_seed(config.seed, iteration, 1),
     ).fit(x[rows], y[rows])

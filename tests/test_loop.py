@@ -153,6 +153,8 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     _, theta_searched = fit_models(frame, Config(theta_data="searched"), 1)
     assert theta_all.n_samples[:3].tolist() == [30, 40, 20]
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
+    _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact"), 1)
+    assert theta_prior.n_samples[:3].tolist() == [30, 40, 20]  # a prior D0 stays in θ
     plain, _ = fit_models(frame, Config(), 1)
     balanced, _ = fit_models(frame, Config(class_weight="balanced"), 1)
     np.testing.assert_allclose(np.exp(plain.class_log_prior_), [40 / 60, 20 / 60])
