@@ -38,6 +38,8 @@ VARIANTS: dict[str, dict] = {
     ),
     "eq2": dict(afforded_top=0, epsilon_schedule="constant"),
     "pi-rollin": dict(rollin_expert=0.0),
+    "earlier": dict(rollin_expert=0.0, theta_data="all"),
+    "earlier-hgb": dict(rollin_expert=0.0, theta_data="all", policy="hist_gradient_boosting"),
     "theta-all": dict(theta_data="all"),
     "theta-all-hgb": dict(theta_data="all", policy="hist_gradient_boosting"),
     "pi-rollin-hgb": dict(rollin_expert=0.0, policy="hist_gradient_boosting"),

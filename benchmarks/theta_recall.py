@@ -4,7 +4,9 @@ At the baseline's searched states of a finished run (the best action of all 27, 
 the same run and counts, for Eq. 2's λ = ½ f_max and for the k most afforded actions, how many actions are
 afforded per state and how often the baseline's choice is among them; then adds ε's random draw (each other
 action legal with probability ε) to give the legal actions per state and how often the choice is legal. This
-is the measurement behind ``Config.afforded_top`` (README, "The legal actions").
+is the measurement behind ``Config.afforded_top`` (README, "The legal actions"). Last, at the states where the
+baseline closed a hand, the rank of that close action among θ_i's affordances (README, "The roll-in mixture and
+θ's data").
 
     python benchmarks/theta_recall.py data/runs/reproduce [--thetas 2,3]
 """
@@ -17,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pistam.env import FEATURE_NAMES, N_ACTIONS
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, N_ACTIONS
 from pistam.sta import Theta, legal_actions, log_affordances
 
 RULES = (("Eq. 2", 0, 0.3), ("4 most afforded", 4, 0.15), ("6 most afforded", 6, 0.1), ("8 most afforded", 8, 0.1))
@@ -54,6 +56,14 @@ def main() -> None:
                 )
             )
     print(pd.DataFrame(rows).to_string(index=False, float_format="%.3f"))
+    closing = np.isin(chosen, [ACTION_NAMES.index("LH-C"), ACTION_NAMES.index("RH-C")])
+    print(f"where the baseline closed a hand ({closing.sum()} states): rank of its close action under θ_i (1 = most")
+    print("afforded of 27) and log f_max − log f_close (nats)")
+    for i in (int(v) for v in args.thetas.split(",")):
+        log_f = log_affordances(Theta.load(args.run / "pistam" / f"iteration_{i:02d}" / "theta.npz"), states[closing])
+        own = log_f[np.arange(len(log_f)), chosen[closing]]
+        ranks = (log_f > own[:, None]).sum(axis=1) + 1
+        print(f"θ_{i}: ranks {sorted(ranks.tolist())}, gaps {np.round(np.sort(log_f.max(axis=1) - own), 1).tolist()}")
 
 
 if __name__ == "__main__":

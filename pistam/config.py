@@ -121,7 +121,9 @@ class Config:
     end of the task needs, closing the hand, keeps the mixture of its ten random D0 states at Δ: at the
     states where the all-legal search closed a hand, θ_3 ranked it last of 27 at 13 of 16 (4 000–6 800 nats
     below the most afforded action), so π-STAM's searches close a hand only where ε makes it legal. With
-    ``rollin_expert`` 0.5, "searched" raised the heat-map statements and kept the reward (seeds 0–3, README)."""
+    ``rollin_expert`` 0.5, π-STAM's π_3 over seeds 0–3 scores 0.692 ± 0.023 (10 handovers in 40 trials)
+    against 0.654 ± 0.025 (7) with "all", and body-forward is afforded in 13–29 of the 36 far heat-map cells
+    against 2–16 (README, "The roll-in mixture and θ's data")."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
@@ -135,8 +137,8 @@ class Config:
     writes π̃_{i-1}, the mixture's name in the work it builds on, and gives no β). With β > 0 each roll-in
     searches as it goes, so the roll-ins, not the searches, run on the workers. With β = 0 the roll-ins of a
     weak π_{i-1} seldom reach the ball: π-STAM's final dataset (seed 0) held 8 states with a hand within grasp
-    reach and 2 close labels, and no GMM fitted on it completes a handover; with β = 0.5, 58 and 28, and π_3
-    of π-STAM rose from 0.492 (0/10 handovers) to 0.690 (6/10); measured in the README."""
+    reach and 2 close labels, and no GMM fitted on it completes a handover; with β = 0.5 (θ on all of D), 58
+    and 28, and π_3 of π-STAM rose from 0.492 (0/10 handovers) to 0.690 (6/10); measured in the README."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60

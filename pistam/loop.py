@@ -243,7 +243,8 @@ def improve(
         with engine(workers, dask) as pool:
             done = pool.map(_guided_rollin, [(task, k) for k in range(config.rollins)])
         steps = [step for rollin in done for step in rollin]
-        for t, _, obs, action, reward, _ in steps:
+        for t, snapshot, obs, action, reward, _ in steps:
+            env.set_state(snapshot)  # the observer sees the env at s_t, as on the path without searches inside
             observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         rows = []
         dataset = _collect(dataset, rows, env, observer, task, [(t, snap, res) for t, snap, *_, res in steps])

@@ -122,7 +122,11 @@ def test_heatmaps_show_the_grid_of_each_action(experiment):
         heatmap = maps[ACTION_NAMES.index(name)]
         assert shown.shape == (len(heatmap.y), len(heatmap.x)) == (16, 17)
         np.testing.assert_array_equal(shown, figures.clipped_log_map(heatmap))
-        assert shown.max() == 0.0 and shown.min() >= -figures.HEATMAP_DYNAMIC_RANGE
+        if theta.active[ACTION_NAMES.index(name)]:
+            assert shown.max() == 0.0 and shown.min() >= -figures.HEATMAP_DYNAMIC_RANGE
+        else:  # an action no search chose (θ on the searched pairs): nothing to show
+            assert np.isnan(shown).all()
+    assert theta.active[ACTION_NAMES.index("B-F")]
     assert axes["B-F"].get_title().startswith("Body forward")
 
 
