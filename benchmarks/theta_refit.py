@@ -1,0 +1,65 @@
+"""Does θ's covariance regularisation fix what θ affords? Refit θ on a run's final π-STAM dataset and measure.
+
+Refits θ (``fit_theta``, the handover encoding) on π-STAM's last dataset of a finished run, as the loop does with
+``theta_data = "all"`` (every row), for each ``reg_covar:k_max`` given, and prints, at the baseline's searched
+states of the same run: actions afforded per state and how often the baseline's choice is afforded, by Eq. 2
+and by the six most afforded actions, and the same for the states where the baseline closed a hand; then
+the paper's heat-map statements on the refitted θ (README, "The roll-in mixture and θ's data").
+
+    python benchmarks/theta_refit.py data/runs/reproduce 0.01:3 0.1:3 0.3:3 1.0:3
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, HandoverEnv
+from pistam.heatmaps import affordance_heatmaps, paper_statements
+from pistam.sta import fit_theta, legal_actions, log_affordances
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("settings", nargs="+", help="reg_covar:k_max pairs")
+    args = parser.parse_args()
+    last = sorted((args.run / "baseline").glob("iteration_*"))[-1].name
+    base = pd.read_parquet(args.run / "baseline" / last / "dataset.parquet")
+    base = base[base["source"] == "uct"]
+    states, chosen = base[list(FEATURE_NAMES)].to_numpy(), base["action"].to_numpy()
+    closing = np.isin(chosen, [ACTION_NAMES.index("LH-C"), ACTION_NAMES.index("RH-C")])
+    own = pd.read_parquet(args.run / "pistam" / last / "dataset.parquet")
+    x, y = own[list(FEATURE_NAMES)].to_numpy(), own["action"].to_numpy()
+    env, never = HandoverEnv(), np.random.default_rng(0)  # ε = 0: the draw never makes an action legal
+    for setting in args.settings:
+        reg_covar, k_max = setting.split(":")
+        theta = fit_theta(
+            x,
+            y,
+            action_names=ACTION_NAMES,
+            feature_names=FEATURE_NAMES,
+            k_max=int(k_max),
+            reg_covar=float(reg_covar),
+            encoding="handover",
+            seed=0,
+        )
+        log_f = log_affordances(theta, states)
+        cells = []
+        for top in (0, 6):
+            afforded = np.array([legal_actions(row, epsilon=0.0, rng=never, top=top).mask for row in log_f])
+            hit = afforded[np.arange(len(chosen)), chosen]
+            cells.append(
+                f"{'Eq. 2' if top == 0 else f'{top} most'}: {afforded.sum(axis=1).mean():.2f} afforded, "
+                f"choice {hit.mean():.2f}, close {hit[closing].mean():.2f}"
+            )
+        statements = paper_statements(affordance_heatmaps(theta, env=env), ACTION_NAMES)
+        held = ", ".join(f"{s['holds']}/{s['cells']}" for s in statements)
+        print(f"reg_covar={reg_covar} k_max={k_max} | {' | '.join(cells)} | statements {held}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
