@@ -15,12 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from theta_recall import CLOSE  # the same folder
 
-from pistam.env import ACTION_NAMES, FEATURE_NAMES, action_index
+from pistam.env import FEATURE_NAMES, action_index
 from pistam.env.handover import GRASP_RADIUS
 from pistam.env.scripted import scripted_action
-
-CLOSE = [action_index(name) for name in ACTION_NAMES if name.endswith("-C")]
 
 
 def stats(data: pd.DataFrame) -> dict:

@@ -19,11 +19,27 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pistam.env import ACTION_NAMES, FEATURE_NAMES, N_ACTIONS
+from pistam.env import ACTION_NAMES, FEATURE_NAMES, N_ACTIONS, action_index
 from pistam.sta import Theta, legal_actions, log_affordances
 
 RULES = (("Eq. 2", 0, 0.3), ("4 most afforded", 4, 0.15), ("6 most afforded", 6, 0.1), ("8 most afforded", 8, 0.1))
 """(name, k, ε): k = 0 is Eq. 2 alone; ε is the one whose legal actions per state are comparable."""
+CLOSE = tuple(action_index(name) for name in ACTION_NAMES if name.endswith("-C"))
+"""The actions that close a hand."""
+
+
+def baseline_choices(run: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    """(last iteration's folder name, states ``(n, D)``, chosen actions ``(n,)``) of the baseline's searched pairs."""
+    last = sorted((run / "baseline").glob("iteration_*"))[-1]
+    data = pd.read_parquet(last / "dataset.parquet")
+    data = data[data["source"] == "uct"]
+    return last.name, data[list(FEATURE_NAMES)].to_numpy(), data["action"].to_numpy()
+
+
+def afforded(log_f: np.ndarray, top: int) -> np.ndarray:
+    """``(n, A)`` legal by affordance (``legal_actions`` with ε = 0) at each row of ``log_f``."""
+    never = np.random.default_rng(0)  # ε = 0: the draw never makes an action legal
+    return np.array([legal_actions(row, epsilon=0.0, rng=never, top=top).mask for row in log_f])
 
 
 def main() -> None:
@@ -31,19 +47,17 @@ def main() -> None:
     parser.add_argument("run", type=Path)
     parser.add_argument("--thetas", default="2,3", help="comma-separated iterations i of π-STAM's θ_i")
     args = parser.parse_args()
-    last = sorted((args.run / "baseline").glob("iteration_*"))[-1]
-    data = pd.read_parquet(last / "dataset.parquet")
-    data = data[data["source"] == "uct"]
-    states, chosen = data[list(FEATURE_NAMES)].to_numpy(), data["action"].to_numpy()
-    print(f"{len(chosen)} searched states of the baseline ({last.name})")
-    rows = []
+    last, states, chosen = baseline_choices(args.run)
+    print(f"{len(chosen)} searched states of the baseline ({last})")
+    log_fs = {}  # θ_i's log f at every state, loaded and scored once
     for i in (int(v) for v in args.thetas.split(",")):
-        log_f = log_affordances(Theta.load(args.run / "pistam" / f"iteration_{i:02d}" / "theta.npz"), states)
-        never = np.random.default_rng(0)  # ε = 0: the draw never makes an action legal
+        log_fs[i] = log_affordances(Theta.load(args.run / "pistam" / f"iteration_{i:02d}" / "theta.npz"), states)
+    rows = []
+    for i, log_f in log_fs.items():
         for name, k, epsilon in RULES:
-            afforded = np.array([legal_actions(row, epsilon=0.0, rng=never, top=k).mask for row in log_f])
-            hit = afforded[np.arange(len(chosen)), chosen]
-            n = afforded.sum(axis=1).mean()
+            mask = afforded(log_f, k)
+            hit = mask[np.arange(len(chosen)), chosen]
+            n = mask.sum(axis=1).mean()
             rows.append(
                 dict(
                     theta=i,
@@ -56,11 +70,11 @@ def main() -> None:
                 )
             )
     print(pd.DataFrame(rows).to_string(index=False, float_format="%.3f"))
-    closing = np.isin(chosen, [ACTION_NAMES.index("LH-C"), ACTION_NAMES.index("RH-C")])
+    closing = np.isin(chosen, CLOSE)
     print(f"where the baseline closed a hand ({closing.sum()} states): rank of its close action under θ_i (1 = most")
     print("afforded of 27) and log f_max − log f_close (nats)")
-    for i in (int(v) for v in args.thetas.split(",")):
-        log_f = log_affordances(Theta.load(args.run / "pistam" / f"iteration_{i:02d}" / "theta.npz"), states[closing])
+    for i, log_f in log_fs.items():
+        log_f = log_f[closing]
         own = log_f[np.arange(len(log_f)), chosen[closing]]
         ranks = (log_f > own[:, None]).sum(axis=1) + 1
         print(f"θ_{i}: ranks {sorted(ranks.tolist())}, gaps {np.round(np.sort(log_f.max(axis=1) - own), 1).tolist()}")

@@ -16,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from theta_recall import CLOSE, afforded, baseline_choices  # the same folder
 
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, HandoverEnv
 from pistam.heatmaps import affordance_heatmaps, paper_statements
-from pistam.sta import fit_theta, legal_actions, log_affordances
+from pistam.sta import fit_theta, log_affordances
 
 
 def main() -> None:
@@ -27,14 +28,11 @@ def main() -> None:
     parser.add_argument("run", type=Path)
     parser.add_argument("settings", nargs="+", help="reg_covar:k_max pairs")
     args = parser.parse_args()
-    last = sorted((args.run / "baseline").glob("iteration_*"))[-1].name
-    base = pd.read_parquet(args.run / "baseline" / last / "dataset.parquet")
-    base = base[base["source"] == "uct"]
-    states, chosen = base[list(FEATURE_NAMES)].to_numpy(), base["action"].to_numpy()
-    closing = np.isin(chosen, [ACTION_NAMES.index("LH-C"), ACTION_NAMES.index("RH-C")])
+    last, states, chosen = baseline_choices(args.run)
+    closing = np.isin(chosen, CLOSE)
     own = pd.read_parquet(args.run / "pistam" / last / "dataset.parquet")
     x, y = own[list(FEATURE_NAMES)].to_numpy(), own["action"].to_numpy()
-    env, never = HandoverEnv(), np.random.default_rng(0)  # ε = 0: the draw never makes an action legal
+    env = HandoverEnv()
     for setting in args.settings:
         reg_covar, k_max = setting.split(":")
         theta = fit_theta(
@@ -50,10 +48,10 @@ def main() -> None:
         log_f = log_affordances(theta, states)
         cells = []
         for top in (0, 6):
-            afforded = np.array([legal_actions(row, epsilon=0.0, rng=never, top=top).mask for row in log_f])
-            hit = afforded[np.arange(len(chosen)), chosen]
+            mask = afforded(log_f, top)
+            hit = mask[np.arange(len(chosen)), chosen]
             cells.append(
-                f"{'Eq. 2' if top == 0 else f'{top} most'}: {afforded.sum(axis=1).mean():.2f} afforded, "
+                f"{'Eq. 2' if top == 0 else f'{top} most'}: {mask.sum(axis=1).mean():.2f} afforded, "
                 f"choice {hit.mean():.2f}, close {hit[closing].mean():.2f}"
             )
         statements = paper_statements(affordance_heatmaps(theta, env=env), ACTION_NAMES)
