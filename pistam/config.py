@@ -163,8 +163,9 @@ class Config:
     """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units (the same as θ's
     by default). Refitted on the final datasets of runs (``benchmarks/refit_grid.py``, README), 0.1 gave a
     mean π_3 reward of 0.599 with 26 handovers in 100 trials against 0.576 with 14 on ten runs made with
-    ``rollin_expert`` 0, but 0.563 with 4 in 30 against 0.621 with 11 on three runs of the current defaults,
-    and in the loop (seed 0) π-STAM's π_3 fell from 0.690 (6/10) to 0.550 (0/10): no clear gain."""
+    ``rollin_expert`` 0, but 0.563 with 4 in 30 against 0.621 with 11 on three runs with β = 0.5. In the loop
+    with the current defaults (seeds 0–2) π-STAM's π_3 scores 0.609 against 0.687 and the baseline's 0.561
+    against 0.563 (steadier): it steadies the baseline at π-STAM's cost."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search."""
     present_reach: float = 0.10
