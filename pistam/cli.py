@@ -55,6 +55,8 @@ def _config(args: argparse.Namespace):
         changes["prior"] = args.prior
     if getattr(args, "policy", None):
         changes["policy"] = args.policy
+    if getattr(args, "theta_data", None):
+        changes["theta_data"] = args.theta_data
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -231,7 +233,7 @@ DASK_HELP = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from pistam.config import POLICIES
+    from pistam.config import DATA_CHOICES, POLICIES
 
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
@@ -248,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--recordings", help="folder for the .rrd files (default recordings/<name>)")
         p.add_argument("--prior", choices=("random", "eye_contact", "demonstrations"), help="the D0 prior")
         p.add_argument("--policy", choices=POLICIES, help="the classifier π (default: the config's, gmm)")
+        p.add_argument(
+            "--theta-data", choices=DATA_CHOICES, help="what θ is fitted on (default: the config's, searched)"
+        )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
         p.add_argument("--no-progress", action="store_true", help="no progress bars")

@@ -123,7 +123,9 @@ class Config:
     below the most afforded action), so π-STAM's searches close a hand only where ε makes it legal. With
     ``rollin_expert`` 0.5, π-STAM's π_3 over seeds 0–3 scores 0.692 ± 0.023 (10 handovers in 40 trials)
     against 0.654 ± 0.025 (7) with "all", and body-forward is afforded in 13–29 of the 36 far heat-map cells
-    against 2–16 (README, "The roll-in mixture and θ's data")."""
+    against 2–16 (README, "The roll-in mixture and θ's data"). With gradient boosting as π it goes the other
+    way: over seeds 0–2 "all" gives 0.743 with 20 handovers in 30 trials against 0.716 with 12 (README, "With
+    histogram gradient boosting as π"), so that run is made with ``--theta-data all``."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
@@ -139,6 +141,17 @@ class Config:
     weak π_{i-1} seldom reach the ball: π-STAM's final dataset (seed 0) held 8 states with a hand within grasp
     reach and 2 close labels, and no GMM fitted on it completes a handover; with β = 0.5 (θ on all of D), 58
     and 28, and π_3 of π-STAM rose from 0.492 (0/10 handovers) to 0.690 (6/10); measured in the README."""
+    rollin_lateral: float | None = None
+    """Half-width (m) of the lateral offset of the roll-ins' starts, drawn uniformly (None: Δ's own, ±5 cm,
+    ``pistam.env.handover.START_LATERAL``); distance and heading stay Δ's. The evaluation trials always start
+    from Δ. The paper's Δ is "45–60 cm in front of the target" and its head-right heat-map is high on the left
+    of the target, where a roll-in from ±5 cm never goes: π-STAM's final dataset (seed 0) has no searched
+    state 10 cm or more to the left of the ball, while the all-legal search at the heat-map's reference
+    states there turns the head right first at 28 of the 72 left cells, and within its window at 55
+    (benchmarks/heatmap_expert.py).
+    Measured (seed 0, π-STAM): 0.25 m makes head-right afforded in 26 of those cells (0 with Δ's) but π_3
+    scores 0.583 with 0/10 handovers, 0.15 m 0.598 with 0/10 (3 cells), against 0.674 with 3/10 with Δ's: the
+    roll-ins reach the ball less often, so None stays the default (README)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -189,7 +202,7 @@ class Config:
             need(ok, name, f"an int in [{low}, {high}]")
         for name, (low, high) in _FLOAT_BOUNDS.items():
             value = getattr(self, name)
-            if name == "final_exploration" and value is None:
+            if name in ("final_exploration", "rollin_lateral") and value is None:
                 continue
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
             need(ok and low <= value <= high, name, f"a finite number in [{low}, {high}]")
@@ -301,6 +314,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "reg_covar": (0.0, 100.0),
     "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
+    "rollin_lateral": (0.0, 0.5),
 }
 """Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration`` may be None."""
 

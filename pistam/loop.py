@@ -256,12 +256,12 @@ def improve(
     for t in range(1, config.rollin_steps * config.rollins + 1):
         if (t - 1) % config.rollin_steps == 0:
             k = (t - 1) // config.rollin_steps
-            obs, _ = env.reset(seed=_rollin_seed(config, i, k))
+            obs = _rollin_reset(env, config, _rollin_seed(config, i, k))
         action = _sample(policy, obs, rollin_rng)
         obs, reward, terminated, truncated, _ = env.step(action)
         observer.rollin_step(algorithm=algorithm, iteration=i, t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
-            obs, _ = env.reset(seed=int(rollin_rng.integers(1 << 31)))
+            obs = _rollin_reset(env, config, int(rollin_rng.integers(1 << 31)))
         starts.append((t, env.get_state()))
     rows = []
     with (
@@ -289,6 +289,15 @@ def _sample(policy, obs: np.ndarray, rng: np.random.Generator) -> int:
 def _rollin_seed(config: Config, i: int, k: int) -> int:
     """The Δ seed of roll-in k of iteration i (the first is the one Algorithm 1's single roll-in has used)."""
     return _seed(config.seed, i, 0) if k == 0 else _seed(config.seed, i, 0, k)
+
+
+def _rollin_reset(env: HandoverEnv, config: Config, seed: int) -> np.ndarray:
+    """A roll-in's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
+    the same seed) when that is set."""
+    if config.rollin_lateral is None:
+        return env.reset(seed=seed)[0]
+    lateral = np.random.default_rng(np.random.SeedSequence([seed, 0x1A7])).uniform(-1.0, 1.0) * config.rollin_lateral
+    return env.reset(seed=seed, options={"lateral": float(lateral)})[0]
 
 
 def _collect(dataset, rows: list, env, observer: Observer, task: SearchTask, searched: list) -> pd.DataFrame:
@@ -321,7 +330,7 @@ def _guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     env = _search_env(config)
     sim = HandoverSimulator(env)
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, i, 0x5011, k]))
-    obs, _ = env.reset(seed=_rollin_seed(config, i, k))
+    obs = _rollin_reset(env, config, _rollin_seed(config, i, k))
     steps, result = [], None
     for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
         action = _sample(policy, obs, rng)
@@ -329,7 +338,7 @@ def _guided_rollin(task: SearchTask, k: int) -> list[tuple]:
             action = int(result.actions[0])
         obs, reward, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
-            obs, _ = env.reset(seed=int(rng.integers(1 << 31)))
+            obs = _rollin_reset(env, config, int(rng.integers(1 << 31)))
         snapshot = env.get_state()
         result = search_state(
             sim, config, task.algorithm, task.theta, iteration=i, t=t, policy=policy, record_trace=task.record_trace

@@ -201,6 +201,8 @@ def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
         ("present_reach", 0.5, "present_reach must be a finite number in"),
         ("prior", "oracle", "prior must be one of"),
         ("theta_data", "d0", "theta_data must be one of"),
+        ("rollin_lateral", 0.6, "rollin_lateral must be a finite number in"),
+        ("rollin_lateral", "wide", "rollin_lateral must be a finite number in"),
     ],
 )
 def test_new_settings_are_validated(field, value, message):
@@ -221,6 +223,18 @@ def test_cli_policy_flag_picks_the_classifier(tmp_path):
     assert json.loads((out / "config.json").read_text())["policy"] == "random_forest"
     assert (out / "pistam" / "iteration_02" / "policy.skops").exists()
     assert not (out / "pistam" / "iteration_02" / "policy.npz").exists()
+
+
+def test_cli_theta_data_flag_sets_what_theta_is_fitted_on(capsys):
+    from pistam.cli import _config, build_parser
+
+    parser = build_parser()
+    assert _config(parser.parse_args(["reproduce", "--theta-data", "all"])).theta_data == "all"
+    assert _config(parser.parse_args(["train", "--quick", "--theta-data", "searched"])).theta_data == "searched"
+    assert _config(parser.parse_args(["reproduce"])).theta_data == Config().theta_data
+    with pytest.raises(SystemExit):
+        parser.parse_args(["reproduce", "--theta-data", "d0"])
+    assert "invalid choice: 'd0'" in capsys.readouterr().err
 
 
 def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
@@ -292,10 +306,11 @@ class _RollinLog(Observer):
     """Keeps each roll-in step's action and each search's a*_1, by t."""
 
     def __init__(self):
-        self.steps, self.first = {}, {}
+        self.steps, self.first, self.features = {}, {}, {}
 
     def rollin_step(self, *, algorithm, iteration, t, features, action, reward) -> None:
         self.steps[(iteration, t)] = action
+        self.features[(iteration, t)] = np.array(features)
 
     def search_done(self, *, algorithm, iteration, t, result) -> None:
         self.first[(iteration, t)] = int(result.actions[0])
@@ -316,3 +331,33 @@ def test_an_expert_led_rollin_steps_with_the_previous_search_and_is_the_same_on_
     follow = run(config.replace(rollin_expert=0.0), "pistam", progress=False, observer=(plain := _RollinLog()))
     assert follow.dataset.shape[1] == one.dataset.shape[1]
     assert [plain.steps[(1, t)] for t in range(1, 9)] != [log.steps[(1, t)] for t in range(1, 9)]
+
+
+def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
+    """``rollin_lateral`` L: a roll-in's s_0 is Δ's start of its seed with the lateral offset redrawn in ±L
+    from that seed; None is Δ itself. Both roll-in paths (β = 0 and β > 0) start there."""
+    from pistam.env import FEATURE_INDEX
+    from pistam.loop import _rollin_reset, _rollin_seed
+
+    wide = Config.quick(rollin_lateral=0.3)
+    env = wide.make_env()
+    y, x, yaw = (FEATURE_INDEX[n] for n in ("base_y", "base_x", "base_yaw"))
+    lateral = []
+    for seed in range(12):
+        delta = env.reset(seed=seed)[0]
+        assert np.array_equal(_rollin_reset(env, Config.quick(), seed), delta)
+        start = _rollin_reset(env, wide, seed)
+        assert np.array_equal(start, _rollin_reset(env, wide, seed))  # the seed alone decides
+        assert start[x] == delta[x] and start[yaw] == delta[yaw] and abs(delta[y]) <= 0.05 + 1e-9
+        lateral.append(start[y])
+    assert max(np.abs(lateral)) <= 0.3 and max(np.abs(lateral)) > 0.15 and min(lateral) < 0 < max(lateral)
+    for beta in (0.0, 1.0):
+        config = wide.replace(rollins=2, rollin_steps=3, iterations=1, rollin_expert=beta, record=False)
+        log = _RollinLog()
+        run(config, "pistam", progress=False, observer=log)
+        for k in range(2):
+            t = k * config.rollin_steps + 1
+            _rollin_reset(env, config, _rollin_seed(config, 1, k))
+            after = env.step(log.steps[(1, t)])[0]
+            assert np.allclose(log.features[(1, t)], after)
+            assert abs(after[y] - _rollin_reset(env, config, _rollin_seed(config, 1, k))[y]) < 0.05

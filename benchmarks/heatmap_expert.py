@@ -1,0 +1,92 @@
+"""Do the paper's heat-map statements hold for the world's own expert? The all-legal search at the heat-map cells.
+
+The heat-map statements (``pistam.heatmaps.paper_statements``) ask θ to afford body-forward far from the ball
+and not near it, head-right on its left and head-up close to it, at the heat-maps' reference state (the
+centre of Δ, head and arms at rest) moved to each 5 cm cell. This starts the world at that reference state
+in every cell of the four regions (cells at least 5 cm in front of the ball: the world's reset range) and
+runs the default config's all-legal search there, as the baseline would. It prints, per statement, in how
+many cells the search's first action a*_1 is the statement's action, in how many it is one of a*_1…a*_H,
+and the most common a*_1; with ``--run``, also where the run's π-STAM data lies relative to those regions.
+
+    python benchmarks/heatmap_expert.py [--run data/runs/reproduce]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pistam.config import Config
+from pistam.env import ACTION_NAMES
+from pistam.env.simulator import HandoverSimulator
+from pistam.heatmaps import FAR_DISTANCE, REACH_DISTANCE, REFERENCE_START
+from pistam.loop import search_state
+from pistam.sta import HEATMAP_CELL, HEATMAP_EXTENT, grid_centres
+
+STATEMENTS = (
+    ("body_forward_far", "B-F", True),
+    ("body_forward_near", "B-F", False),
+    ("head_right_left", "H-R", True),
+    ("head_up_close", "H-U", True),
+)
+
+
+def regions(gx: np.ndarray, gy: np.ndarray) -> dict[str, np.ndarray]:
+    """The cells of each statement, as ``paper_statements`` defines them."""
+    distance, front = np.hypot(gx, gy), gx < 0
+    return {
+        "body_forward_far": front & (-gx >= FAR_DISTANCE) & (np.abs(gy) <= 0.10),
+        "body_forward_near": front & (distance <= REACH_DISTANCE),
+        "head_right_left": (gy >= 0.10) & (gx <= -0.15),
+        "head_up_close": front & (distance <= REACH_DISTANCE + 0.05),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, help="a finished run: where its last π-STAM dataset lies")
+    args = parser.parse_args()
+    config = Config()
+    env = config.make_env()
+    sim = HandoverSimulator(env)
+    xs, ys = grid_centres(HEATMAP_EXTENT, HEATMAP_CELL)
+    gx, gy = np.meshgrid(xs, ys)
+    masks = regions(gx, gy)
+    cells = sorted({(float(x), float(y)) for m in masks.values() for x, y in zip(gx[m], gy[m], strict=True)})
+    cells = [(x, y) for x, y in cells if -x >= 0.05]
+    start, rows = time.perf_counter(), []
+    for t, (x, y) in enumerate(cells, start=1):
+        options = {**REFERENCE_START, "distance": -x, "lateral": y, "attention": True}
+        env.reset(seed=0, options=options)
+        result = search_state(sim, config, "baseline", None, iteration=1, t=t)
+        rows.append(dict(x=round(x, 4), y=round(y, 4), window=[ACTION_NAMES[a] for a in result.actions]))
+    found = pd.DataFrame(rows)
+    print(f"{len(found)} cells searched in {time.perf_counter() - start:.0f} s (all legal, default config)")
+    print("| statement | action | a*_1 is the action | in a*_1…a*_H | most common a*_1 |")
+    print("|---|---|---|---|---|")
+    for name, action, _ in STATEMENTS:
+        region = pd.DataFrame(dict(x=gx[masks[name]].round(4), y=gy[masks[name]].round(4)))
+        sub = found.merge(region, on=["x", "y"])
+        first = sub.window.str[0]
+        within = sub.window.apply(lambda w, a=action: a in w)
+        common = ", ".join(f"{a} {n}" for a, n in first.value_counts().head(3).items())
+        print(f"| {name} | {action} | {(first == action).sum()}/{len(sub)} | {within.sum()}/{len(sub)} | {common} |")
+    if args.run is not None:
+        last = sorted((args.run / "pistam").glob("iteration_*"))[-1]
+        data = pd.read_parquet(last / "dataset.parquet")
+        searched = data[data.source == "uct"]
+        print(
+            f"{args.run} {last.name}: {len(searched)} searched states; base_y (m, from the ball) in "
+            f"[{searched.base_y.min():.2f}, {searched.base_y.max():.2f}], "
+            f"{int((searched.base_y >= 0.10).sum())} of them 10 cm or more to the left of the ball; "
+            f"{int((np.hypot(searched.base_x, searched.base_y) <= REACH_DISTANCE + 0.05).sum())} within "
+            f"{REACH_DISTANCE + 0.05:.2f} m of it"
+        )
+
+
+if __name__ == "__main__":
+    main()
