@@ -124,8 +124,8 @@ class Config:
     ``rollin_expert`` 0.5, π-STAM's π_3 over seeds 0–3 scores 0.692 ± 0.023 (10 handovers in 40 trials)
     against 0.654 ± 0.025 (7) with "all", and body-forward is afforded in 13–29 of the 36 far heat-map cells
     against 2–16 (README, "The roll-in mixture and θ's data"). With gradient boosting as π it goes the other
-    way: over seeds 0–2 "all" gives 0.743 with 20 handovers in 30 trials against 0.716 with 12 (README, "With
-    histogram gradient boosting as π"), so that run is made with ``--theta-data all``."""
+    way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
+    (README, "With histogram gradient boosting as π"), so that run is made with ``--theta-data all``."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share

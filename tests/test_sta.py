@@ -399,3 +399,415 @@ def test_a_one_sample_class_is_a_gaussian_of_covariance_reg_covar_at_its_point()
     assert at == pytest.approx(-1.5 * np.log(2 * np.pi * reg))
     off = mixture_log_density(z[-1:] + np.array([0.2, 0.0, 0.0]), prepared)[0, 1]
     assert at - off == pytest.approx(0.5 * 0.2**2 / reg)
+
+
+# -- validation, defaults and edge cases ---------------------------------------------------------------------
+
+
+def _theta_kwargs(a=2, k=2, d=2):
+    """Valid Theta arguments: ``a`` actions, ``k`` components (the first active), ``d`` features."""
+    weights = np.zeros((a, k))
+    weights[:, 0] = 1.0
+    return dict(
+        weights=weights,
+        means=np.zeros((a, k, d)),
+        precisions_cholesky=np.tile(np.eye(d), (a, k, 1, 1)),
+        n_components=np.ones(a, dtype=int),
+        n_samples=np.full(a, 5),
+        shift=np.zeros(d),
+        scale=np.ones(d),
+        action_names=tuple(f"a{i}" for i in range(a)),
+        feature_names=tuple(f"f{i}" for i in range(d)),
+    )
+
+
+def test_theta_stores_read_only_float_and_int64_copies_and_string_names():
+    kw = _theta_kwargs()
+    kw["weights"] = [[1, 0], [1, 0]]  # ints become floats
+    kw["action_names"], kw["feature_names"] = ["a0", np.str_("a1")], [np.str_("f0"), "f1"]
+    theta = sta.Theta(**kw)
+    assert theta.weights.dtype == np.float64 and theta.n_components.dtype == theta.n_samples.dtype == np.int64
+    assert theta.scale.dtype == np.float64
+    assert theta.action_names == ("a0", "a1") and type(theta.action_names[1]) is str
+    assert theta.feature_names == ("f0", "f1") and type(theta.feature_names[0]) is str and theta.n_actions == 2
+    for key in ("weights", "means", "precisions_cholesky", "n_components", "n_samples", "shift", "scale"):
+        assert not getattr(theta, key).flags.writeable
+    assert not theta.bit_log_p.flags.writeable and theta.bit_log_p.shape == (2, 0, 2)
+    assert theta.encoding == ""
+    np.testing.assert_array_equal(theta.active, [True, True])
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (dict(encoding="raw"), r"Theta\.encoding must be one of \('', 'handover'\), got 'raw'"),
+        (dict(weights=np.ones((2, 1))), r"Theta\.means has shape \(2, 2, 2\), expected \(2, 1, 2\)"),
+        (dict(weights=np.ones(2)), r"Theta\.weights has shape \(2,\), expected \(2, -1\)"),
+        (dict(means=np.zeros((2, 2, 3))), r"Theta\.means has shape \(2, 2, 3\), expected \(2, 2, 2\)"),
+        (dict(precisions_cholesky=np.ones((2, 2, 2, 3))), r"Theta\.precisions_cholesky has shape"),
+        (dict(n_components=[1, 1, 1]), r"Theta\.n_components has shape \(3,\), expected \(2,\)"),
+        (dict(n_samples=[5]), r"Theta\.n_samples has shape \(1,\), expected \(2,\)"),
+        (dict(shift=np.zeros(3)), r"Theta\.shift has shape \(3,\), expected \(2,\)"),
+        (dict(scale=np.ones(1)), r"Theta\.scale has shape \(1,\), expected \(2,\)"),
+        (dict(scale=[1.0, 0.0]), r"^Theta\.scale must be finite and > 0"),
+        (dict(scale=[1.0, -2.0]), r"Theta\.scale must be finite and > 0"),
+        (dict(scale=[1.0, np.inf]), r"Theta\.scale must be finite and > 0"),
+        (dict(weights=[[np.nan, 0.0], [1.0, 0.0]]), r"Theta\.weights must be finite"),
+        (dict(means=np.full((2, 2, 2), np.inf)), r"Theta\.means must be finite"),
+        (dict(precisions_cholesky=np.full((2, 2, 2, 2), np.nan)), r"Theta\.precisions_cholesky must be finite"),
+        (dict(shift=[0.0, -np.inf]), r"Theta\.shift must be finite"),
+        (dict(weights=[[1.0, -1e-12], [1.0, 0.0]]), r"Theta\.weights and Theta\.n_samples must be >= 0"),
+        (dict(n_samples=[5, -1]), r"^Theta\.weights and Theta\.n_samples must be >= 0"),
+        (dict(n_components=[-1, 1]), r"Theta\.n_components must lie in \[0, 2\]"),
+        (dict(n_components=[3, 1]), r"Theta\.n_components must lie in \[0, 2\]"),
+        (
+            dict(weights=np.zeros((2, 0)), means=np.zeros((2, 0, 2)), precisions_cholesky=np.zeros((2, 0, 2, 2))),
+            r"Theta\.n_components must lie in \[0, 0\]",
+        ),
+    ],
+)
+def test_theta_rejects_each_bad_field_by_name(change, match):
+    with pytest.raises(ValueError, match=match):
+        sta.Theta(**(_theta_kwargs() | change))
+
+
+def test_theta_accepts_the_boundary_values():
+    theta = sta.Theta(**(_theta_kwargs() | dict(n_components=[2, 0], n_samples=[0, 0], weights=np.zeros((2, 2)))))
+    np.testing.assert_array_equal(theta.active, [True, False])
+    assert sta.Theta(**_theta_kwargs(a=1, k=1, d=1)).weights.shape == (1, 1)
+
+
+def test_handover_theta_needs_finite_bit_probabilities_of_the_right_shape():
+    from pistam.encoding import BIT_COLUMNS, ENCODED_NAMES
+    from pistam.env import FEATURE_NAMES
+
+    d = len(ENCODED_NAMES) - len(BIT_COLUMNS)
+    kw = _theta_kwargs(d=d) | dict(feature_names=FEATURE_NAMES, encoding="handover")
+    bits = np.log(np.full((2, 3, 2), 0.5))
+    assert sta.Theta(**kw, bit_log_p=bits).means.shape == (2, 2, d)
+    as_floats = sta.Theta(**kw, bit_log_p=np.zeros((2, 3, 2), dtype=int)).bit_log_p
+    assert as_floats.dtype == np.float64 and not as_floats.flags.writeable
+    for bad in (None, bits[:, :2], np.where(np.arange(2) == 0, -np.inf, bits)):
+        with pytest.raises(ValueError, match=r"Theta\.bit_log_p must be finite with shape \(2, 3, 2\)"):
+            sta.Theta(**kw, bit_log_p=bad)
+    with pytest.raises(ValueError, match=r"Theta\.means has shape \(2, 2, 36\), expected \(2, 2, 17\)"):
+        sta.Theta(
+            **(kw | dict(means=np.zeros((2, 2, 36)), precisions_cholesky=np.ones((2, 2, 36, 36)))), bit_log_p=bits
+        )
+
+
+def test_theta_load_names_the_missing_keys_and_wraps_bad_arrays(tmp_path):
+    theta = sta.Theta(**_theta_kwargs())
+    theta.save(tmp_path / "ok.npz")
+    with np.load(tmp_path / "ok.npz") as data:
+        arrays = {key: data[key] for key in data.files}
+    assert str(arrays["encoding"]) == "" and arrays["bit_log_p"].shape == (2, 0, 2)
+    old = {key: value for key, value in arrays.items() if key not in ("encoding", "bit_log_p")}
+    np.savez(tmp_path / "old.npz", **old)  # written before the encoding existed
+    assert sta.Theta.load(tmp_path / "old.npz").encoding == ""
+    np.savez(tmp_path / "missing.npz", **{k: v for k, v in old.items() if k not in ("shift", "scale")})
+    with pytest.raises(ValueError, match=r"nowhere.npz is not a pistam theta file: it does not exist"):
+        sta.Theta.load(tmp_path / "nowhere.npz")
+    with pytest.raises(ValueError, match=r"missing.npz is not a pistam theta file: missing \['shift', 'scale'\]"):
+        sta.Theta.load(tmp_path / "missing.npz")
+    np.savez(tmp_path / "bad.npz", **(old | dict(scale=np.zeros(2))))
+    with pytest.raises(ValueError, match=r"bad.npz is not a pistam theta file: Theta\.scale must be finite"):
+        sta.Theta.load(tmp_path / "bad.npz")
+    np.savez(tmp_path / "handover.npz", **(arrays | dict(encoding=np.array("handover"))))
+    with pytest.raises(ValueError, match=r"handover.npz is not a pistam theta file: Theta\.bit_log_p"):
+        sta.Theta.load(tmp_path / "handover.npz")
+
+
+def _clusters(seed=0):
+    """Action 0: two tight clusters of 8 (16 states); action 1: four of 8 (32); action 2: two states."""
+    rng = np.random.default_rng(seed)
+    centres = [(0.0, 0.0), (5.0, 0.0), (0.0, 5.0), (5.0, 5.0)]
+    blocks = [c + 0.05 * rng.standard_normal((8, 2)) for c in centres[:2] + centres]
+    states = np.vstack([*blocks, [[2.5, 2.5], [2.6, 2.4]]])
+    return states, np.r_[np.zeros(16, int), np.ones(32, int), 2, 2]
+
+
+def test_fit_theta_defaults_are_the_documented_fit_mixtures_settings():
+    """k_max 3, reg_covar 1e-2, min_samples 2, min_samples_per_component 8, the seed's Generator."""
+    from pistam.mixture import fit_mixtures, standardisation
+
+    states, actions = _clusters()
+    names = ("a", "b", "c")
+    theta = sta.fit_theta(states, actions, action_names=names, feature_names=("x", "y"), seed=4)
+    np.testing.assert_array_equal(theta.n_components, [2, 3, 1])  # 16 // 8 = 2; k_max = 3; 2 >= min_samples
+    shift, scale = standardisation(states)
+    mix = fit_mixtures(
+        (states - shift) / scale,
+        actions,
+        3,
+        k_max=3,
+        reg_covar=1e-2,
+        min_samples=2,
+        min_samples_per_component=8,
+        rng=np.random.default_rng(4),
+    )
+    for key, value in mix._asdict().items():
+        np.testing.assert_array_equal(getattr(theta, key), value)
+    np.testing.assert_array_equal(theta.shift, shift)
+    np.testing.assert_array_equal(theta.scale, scale)
+    assert theta.action_names == names and theta.feature_names == ("x", "y") and theta.encoding == ""
+    as_bools = sta.fit_theta(states > 2.5, actions, action_names=names, feature_names=("x", "y"), seed=4)
+    as_floats = sta.fit_theta(
+        (states > 2.5).astype(float), actions, action_names=names, feature_names=("x", "y"), seed=4
+    )
+    np.testing.assert_array_equal(as_bools.means, as_floats.means)
+
+
+def test_fit_theta_passes_its_settings_on():
+    from pistam.mixture import fit_mixtures, standardisation
+
+    states, actions = _dataset(seed=1, n_per=12)
+    kw = dict(k_max=2, reg_covar=0.5, min_samples=20, min_samples_per_component=3)
+    theta = sta.fit_theta(states, actions, action_names=A_NAMES, feature_names=F_NAMES, seed=2, **kw)
+    shift, scale = standardisation(states)
+    mix = fit_mixtures((states - shift) / scale, actions, 4, **kw, rng=np.random.default_rng(2))
+    np.testing.assert_array_equal(theta.n_components, mix.n_components)
+    np.testing.assert_array_equal(theta.n_components[0], 0)  # 12 < min_samples
+    np.testing.assert_array_equal(theta.precisions_cholesky, mix.precisions_cholesky)
+
+
+def _raw_handover(seed=0, n=40):
+    """Raw 36-feature states with random 0/1 bits, and labels over 3 actions."""
+    from pistam.env import FEATURE_INDEX, FEATURE_NAMES
+
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, len(FEATURE_NAMES)))
+    for name in ("lhand_closed", "rhand_closed", "attention"):
+        x[:, FEATURE_INDEX[name]] = rng.integers(0, 2, n)
+    return x, rng.integers(0, 3, n), FEATURE_NAMES
+
+
+def test_handover_fit_uses_bernoulli_bits_with_the_default_smoothing():
+    from pistam.encoding import bernoulli_log_p, split
+
+    x, y, names = _raw_handover()
+    theta = sta.fit_theta(x, y, action_names=("a", "b", "c"), feature_names=names, encoding="handover", seed=0)
+    continuous, bits = split(x, "handover")
+    np.testing.assert_allclose(theta.bit_log_p, bernoulli_log_p(bits, y, 3, smoothing=1e-4), rtol=1e-15)
+    np.testing.assert_allclose(theta.shift, continuous.mean(axis=0), rtol=1e-12)
+    smooth = sta.fit_theta(
+        x, y, action_names=("a", "b", "c"), feature_names=names, encoding="handover", bit_smoothing=0.5, seed=0
+    )
+    np.testing.assert_allclose(smooth.bit_log_p, bernoulli_log_p(bits, y, 3, smoothing=0.5), rtol=1e-15)
+    expected = sta.log_affordances(smooth, x) - sta.log_affordances(theta, x)
+    np.testing.assert_allclose(
+        expected, (smooth.bit_log_p - theta.bit_log_p)[:, np.arange(3), bits].sum(-1).T, rtol=1e-9, atol=1e-9
+    )
+
+
+def test_joint_fit_scales_the_weights_by_the_label_shares():
+    states, actions = _dataset(seed=2, n_per=10)
+    states, actions = states[actions != 3], actions[actions != 3]  # the last action is never labelled
+    kw = dict(action_names=A_NAMES, feature_names=F_NAMES, seed=0)
+    plain, joint = sta.fit_theta(states, actions, **kw), sta.fit_theta(states, actions, joint=True, **kw)
+    share = np.bincount(actions, minlength=4) / len(actions)
+    np.testing.assert_allclose(joint.weights, plain.weights * share[:, None], rtol=1e-15)
+    np.testing.assert_array_equal(joint.means, plain.means)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(action_names=()), r"^need at least one action and one feature name, got A=0, D=4"),
+        (dict(feature_names=()), r"need at least one action and one feature name, got A=4, D=0"),
+        (dict(k_max=0), r"must be >= 1 and reg_covar > 0, got 0, 2, 8, 0.01"),
+        (dict(min_samples=0), r"got 3, 0, 8, 0.01"),
+        (dict(min_samples_per_component=0), r"got 3, 2, 0, 0.01"),
+        (dict(reg_covar=0.0), r"got 3, 2, 8, 0.0"),
+        (dict(reg_covar=np.nan), r"got 3, 2, 8, nan"),
+        (dict(encoding="raw"), r"encoding must be one of \('', 'handover'\), got 'raw'"),
+    ],
+)
+def test_fit_theta_rejects_bad_settings(kw, match):
+    states, actions = _dataset(n_per=10)
+    kw = dict(action_names=A_NAMES, feature_names=F_NAMES, seed=0) | kw
+    with pytest.raises(ValueError, match=match):
+        sta.fit_theta(states, actions, **kw)
+
+
+def test_fit_theta_accepts_the_smallest_settings_and_rejects_empty_or_negative_labels():
+    states, actions = _dataset(n_per=10)
+    kw = dict(action_names=A_NAMES, feature_names=F_NAMES, seed=0)
+    one = sta.fit_theta(states, actions, k_max=1, min_samples=1, min_samples_per_component=1, **kw)
+    np.testing.assert_array_equal(one.n_components, [1, 1, 1, 1])
+    single = sta.fit_theta([[0.5]], [0], action_names=("a",), feature_names=("x",), min_samples=1, seed=0)
+    np.testing.assert_array_equal(single.n_components, [1])  # one action, one feature, one state
+    assert sta.log_affordances(single, [0.5]) == pytest.approx([-0.5 * np.log(2 * np.pi * 1e-2)])
+    with pytest.raises(ValueError, match=r"^cannot fit theta on an empty dataset"):
+        sta.fit_theta(np.zeros((0, 4)), np.zeros(0, int), **kw)
+    with pytest.raises(ValueError, match=r"must lie in \[0, 4\) \(one per action_names\), got range \[-1, 2\]"):
+        sta.fit_theta(states, np.where(actions == 3, -1, actions), **kw)
+    with pytest.raises(ValueError, match=r"states must have shape \(n, 4\) to match feature_names, got \(4,\)"):
+        sta.fit_theta(states[0], actions[:1], **kw)
+    with pytest.raises(ValueError, match=r"NaN or inf in features \['base_y', 'hand_closed'\]"):
+        bad = states.copy()
+        bad[0, 2], bad[5, 1] = np.inf, np.nan
+        sta.fit_theta(bad, actions, **kw)
+
+
+def test_log_affordances_checks_states_and_adds_the_bit_factors():
+    theta = _hand_theta([[0.0, 0.0], [1.0, 0.0]], 0.5)
+    with pytest.raises(ValueError, match=r"states must have shape \(2,\) or \(n, 2\) to match theta, got \(1, 1, 2\)"):
+        sta.log_affordances(theta, np.zeros((1, 1, 2)))
+    with pytest.raises(ValueError, match=r"^states contain NaN or inf; affordances"):
+        sta.log_affordances(theta, [0.0, np.inf])
+    assert sta.log_affordances(theta, [0.0, 0.0]).shape == (2,)
+    assert sta.log_affordances(theta, [[0.0, 0.0]]).shape == (1, 2)
+    x, y, names = _raw_handover()
+    handover = sta.fit_theta(x, y, action_names=("a", "b", "c"), feature_names=names, encoding="handover", seed=0)
+    from pistam.encoding import split
+    from pistam.mixture import mixture_log_density
+
+    continuous, bits = split(x, "handover")
+    gmm = mixture_log_density((continuous - handover.shift) / handover.scale, handover._prepared)
+    bern = handover.bit_log_p[:, np.arange(3), bits].sum(-1).T
+    np.testing.assert_allclose(sta.log_affordances(handover, x), gmm + bern, rtol=1e-12)
+    np.testing.assert_allclose(sta.affordances(handover, x[0]), np.exp(gmm[0] + bern[0]), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "log_f, kw, match",
+    [
+        ([], {}, r"log_f must be a non-empty 1-D array \(A,\), got shape \(0,\)"),
+        ([0.0, np.inf], {}, r"^log_f contains NaN or \+inf"),
+        ([0.0, -1.0], dict(n_actions=3), r"log_f has 2 entries, expected one per action \(3\)"),
+        ([0.0], dict(epsilon=-0.1), r"epsilon must be in \[0, 1\], got -0.1"),
+        ([0.0, -1.0], dict(top=True), r"top must be an int in \[0, 2\] \(the number of actions\), got True"),
+        ([0.0, -1.0], dict(top=1.0), r"got 1.0"),
+        ([0.0, -1.0], dict(top=-1), r"got -1"),
+        ([0.0, -1.0], dict(top=3), r"got 3"),
+    ],
+)
+def test_legal_actions_rejects_each_bad_argument(log_f, kw, match):
+    kw = dict(epsilon=0.0) | kw
+    with pytest.raises(ValueError, match=match):
+        sta.legal_actions(np.array(log_f), rng=np.random.default_rng(0), **kw)
+
+
+def test_legal_actions_accepts_the_boundaries_and_reports_reasons_as_int8():
+    rng = np.random.default_rng(0)
+    legal = sta.legal_actions([0, -1], epsilon=0.0, rng=rng, n_actions=2, top=np.int64(2))
+    np.testing.assert_array_equal(legal.mask, [True, True])
+    assert legal.reason.dtype == np.int8 and legal.log_threshold == np.nextafter(-1.0, -np.inf)
+    assert legal.log_f.dtype == np.float64 and legal.log_f.tolist() == [0.0, -1.0]
+    assert sta.legal_actions([0.0, -1.0], epsilon=1.0, rng=rng, top=0).mask.all()
+    none_drawn = sta.legal_actions([0.0, -5.0, -6.0], epsilon=0.0, rng=np.random.default_rng(0))
+    np.testing.assert_array_equal(none_drawn.reason, [sta.REASON_AFFORDANCE, sta.REASON_NONE, sta.REASON_NONE])
+    assert none_drawn.log_threshold == -np.log(2.0)
+
+
+def test_top_k_with_fewer_active_actions_than_k_takes_all_active_ones():
+    log_f = np.array([-np.inf, -4.0, -np.inf, 0.0])
+    legal = sta.legal_actions(log_f, epsilon=0.0, rng=np.random.default_rng(0), top=3)
+    np.testing.assert_array_equal(legal.legal_indices, [1, 3])
+    assert legal.log_threshold == np.nextafter(-4.0, -np.inf)
+    legal = sta.legal_actions(np.full(3, -np.inf), epsilon=0.0, rng=np.random.default_rng(0), top=2)
+    assert legal.log_threshold == -np.inf and legal.mask.sum() == 1
+
+
+def test_the_fallback_action_is_drawn_with_rng_integers_after_the_epsilon_draws():
+    rng, replay = np.random.default_rng(5), np.random.default_rng(5)
+    legal = sta.legal_actions(np.full(6, -np.inf), epsilon=0.0, rng=rng)
+    replay.random(6)
+    np.testing.assert_array_equal(legal.legal_indices, [replay.integers(6)])
+    np.testing.assert_array_equal(legal.reason, np.where(legal.mask, sta.REASON_RANDOM, sta.REASON_NONE))
+    assert rng.random() == replay.random()
+
+
+def test_the_epsilon_draw_is_one_uniform_per_action():
+    rng, replay = np.random.default_rng(8), np.random.default_rng(8)
+    log_f = np.array([0.0, -5.0, -5.0, -5.0, -5.0, -5.0, -5.0, -5.0])
+    legal = sta.legal_actions(log_f, epsilon=0.5, rng=rng)
+    drawn = replay.random(8) < 0.5
+    drawn[0] = False
+    np.testing.assert_array_equal(legal.mask, drawn | (np.arange(8) == 0))
+    np.testing.assert_array_equal(
+        legal.reason, np.where(drawn, sta.REASON_RANDOM, sta.REASON_NONE) + (np.arange(8) == 0)
+    )
+    assert 0 < drawn.sum() < 7
+
+
+def test_all_legal_needs_one_action():
+    legal = sta.all_legal(1)
+    np.testing.assert_array_equal(legal.mask, [True])
+    assert legal.mask.dtype == bool
+    assert legal.reason.dtype == np.int8 and legal.log_threshold == -np.inf
+    np.testing.assert_array_equal(legal.log_f, [0.0])
+    with pytest.raises(ValueError, match=r"n_actions must be >= 1, got 0"):
+        sta.all_legal(0)
+
+
+@pytest.mark.parametrize(
+    "maps, match",
+    [
+        (np.ones(3), r"maps must have shape \(A, \.\.\.\) with A >= 1 and a map per action, got \(3,\)"),
+        (np.ones((0, 3)), r"got \(0, 3\)"),
+        (np.array([[1.0, np.nan]]), "^maps must be finite and non-negative"),
+        (np.array([[1.0, np.inf]]), "maps must be finite and non-negative"),
+    ],
+)
+def test_phi_rejects_bad_maps(maps, match):
+    with pytest.raises(ValueError, match=match):
+        sta.phi(maps)
+
+
+def test_phi_normalises_each_map_by_its_own_peak():
+    maps = np.array([[[1.0, 2.0], [0.0, 4.0]], [[3.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]])
+    np.testing.assert_array_equal(sta.phi(maps), [[1.0, 0.5], [0.0, 1.0]])
+
+
+def test_grid_centres_are_exact_and_the_extent_is_checked():
+    x, y = sta.grid_centres((0.0, 1.0, -1.0, 0.5), 0.25)
+    np.testing.assert_allclose(x, [0.125, 0.375, 0.625, 0.875], rtol=1e-15)
+    np.testing.assert_allclose(y, [-0.875, -0.625, -0.375, -0.125, 0.125, 0.375], rtol=1e-15)
+    x, _ = sta.grid_centres((0.0, 0.3 + 5e-7 * 0.1, 0.0, 0.1), 0.1)  # within 1e-6 of a whole number
+    assert len(x) == 3
+    with pytest.raises(ValueError, match=r"cell must be > 0 metres, got 0.0"):
+        sta.grid_centres((0, 1, 0, 1), 0.0)
+    with pytest.raises(ValueError, match=r"extent along x \[1.0, 0.0\] must be increasing"):
+        sta.grid_centres((1.0, 0.0, 0.0, 1.0), 0.5)
+    with pytest.raises(ValueError, match=r"extent along y \[0.0, 0.0\] must be increasing"):
+        sta.grid_centres((0.0, 1.0, 0.0, 0.0), 0.5)
+    with pytest.raises(ValueError, match=r"along y \[0.0, 1.2\] must be increasing and a whole number of 0.5 m cells"):
+        sta.grid_centres((0.0, 1.0, 0.0, 1.2), 0.5)
+
+
+def test_affordance_grids_put_row_i_at_y_i_and_column_j_at_x_j():
+    names = ("base_x", "base_y")
+    theta = _hand_theta([[0.1, -0.2], [-0.3, 0.2]], 0.2, names=names)
+    extent = (-0.5, 0.25, -0.25, 0.5)
+    grids = sta.affordance_grids(theta, sta.reference_states(np.zeros(2), names), extent=extent, cell=0.25)
+    assert [g.action for g in grids] == [0, 1]
+    for g in grids:
+        assert g.extent == extent and all(type(v) is float for v in g.extent) and g.cell == 0.25
+        assert g.values.shape == (3, 3)
+        for i, yy in enumerate(g.y):
+            for j, xx in enumerate(g.x):
+                assert g.log_values[i, j] == pytest.approx(sta.log_affordances(theta, [xx, yy])[g.action], rel=1e-12)
+        np.testing.assert_array_equal(g.values, np.exp(g.log_values))
+    one = sta.affordance_grid(theta, 1, sta.reference_states(np.zeros(2), names), extent=extent, cell=0.25)
+    np.testing.assert_array_equal(one.log_values, grids[1].log_values)
+    assert one.action == 1
+    for bad in (-1, 2):
+        with pytest.raises(ValueError, match=rf"action must be in \[0, 2\), got {bad}"):
+            sta.affordance_grid(theta, bad, sta.reference_states(np.zeros(2), names))
+    with pytest.raises(ValueError, match=r"make_states must return shape \(272, 2\), got \(272, 3\)"):
+        sta.affordance_grids(theta, lambda xy: np.zeros((len(xy), 3)))
+
+
+def test_reference_states_copies_the_reference_and_overwrites_the_named_columns():
+    names = ("a", "px", "b", "py")
+    make = sta.reference_states(np.array([1.0, 2.0, 3.0, 4.0]), names, x_name="px", y_name="py")
+    states = make(np.array([[0.5, -0.5], [7.0, 8.0]]))
+    np.testing.assert_array_equal(states, [[1.0, 0.5, 3.0, -0.5], [1.0, 7.0, 3.0, 8.0]])
+    default = sta.reference_states([0, 0, 0], ("base_y", "z", "base_x"))(np.array([[1.5, 2.5]]))
+    np.testing.assert_array_equal(default, [[2.5, 0.0, 1.5]])  # an int reference does not round the positions
+    with pytest.raises(ValueError, match=r"reference must have shape \(4,\) like feature_names, got \(3,\)"):
+        sta.reference_states(np.zeros(3), names)
+    with pytest.raises(ValueError, match=r"feature 'base_y' not in feature_names; pass x_name/y_name that exist"):
+        sta.reference_states(np.zeros(2), ("base_x", "q"))
