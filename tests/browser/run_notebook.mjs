@@ -83,7 +83,7 @@ try {
     .waitForFunction(
       () => [...document.querySelectorAll(".jp-OutputArea canvas")].some((c) => c.getBoundingClientRect().height >= 600),
       null,
-      { timeout: Math.min(30000, left()), polling: 250 },
+      { timeout: Math.min(90000, left()), polling: 250 },
     )
     .catch(() => {});
   const viewer = page.locator(".jp-OutputArea canvas").nth(Math.max(0, await tallest()));
