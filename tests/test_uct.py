@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -378,3 +380,292 @@ def test_near_ties_of_the_final_choice_go_to_the_preferred_action():
     assert choose(likes_stay, tolerance=0.01) == 1
     with pytest.raises(ValueError, match="tolerance must be finite and >= 0"):
         choose(likes_y, tolerance=-1.0)
+
+
+# --- Exact bookkeeping, kept to the small deterministic walks (mutation testing of pistam/uct.py). ---
+
+
+class CountingLegal:
+    """Wraps a legal_fn and counts its calls."""
+
+    def __init__(self, legal_fn):
+        self.legal_fn, self.calls = legal_fn, 0
+
+    def __call__(self, x):
+        self.calls += 1
+        return self.legal_fn(x)
+
+
+class IntGridWalk(GridWalk):
+    """The grid walk with integer features, to check that the search works in float64."""
+
+    def features(self):
+        return self.pos.astype(np.int64)
+
+    def step(self, action):
+        x, reward, done = super().step(action)
+        return x.astype(np.int64), reward, done
+
+
+class TwoStep:
+    """Two binary choices; features (depth, code) are distinct per path. The reward is 0 until depth 2, then
+    R(0, 0) = 1, R(0, 1) = 0, R(1, ·) = 0.6: the best window starts with 0, the average may prefer 1."""
+
+    n_actions = 2
+    REWARD: ClassVar[dict] = {(0, 0): 1.0, (0, 1): 0.0, (1, 0): 0.6, (1, 1): 0.6}
+
+    def __init__(self):
+        self.path = ()
+
+    def get_state(self):
+        return self.path
+
+    def set_state(self, snapshot):
+        self.path = snapshot
+
+    def features(self):
+        code = sum(a << i for i, a in enumerate(self.path))
+        return np.array([len(self.path), code], dtype=np.float64)
+
+    def step(self, action):
+        self.path = (*self.path, int(action))
+        return self.features(), self.REWARD.get(self.path, 0.0), False
+
+
+def only_plus_x(x):
+    return legal_from([False, True, False, False, False], 1)
+
+
+def test_legal_calls_count_every_call_and_a_new_nodes_set_serves_its_first_rollout_step():
+    legal_fn = CountingLegal(all_legal)
+    res = run(GridWalk(goal=(2, 1)), legal_fn, 4, simulations_per_legal=3, record_trace=True)
+    assert res.legal_calls == legal_fn.calls
+    expected = 0
+    for level in res.trace:
+        expected += sum(n.legal is not None for n in level.nodes)  # the root and every inner node, once
+        for e, r in zip(level.expansions, level.rollouts, strict=True):
+            # a rollout asks at every state but the first, which a new node's own set serves
+            expected += len(r.actions) - (len(r.actions) > 0 and not e.transposed)
+    assert any(e.transposed for lv in res.trace for e in lv.expansions)
+    assert res.legal_calls == expected
+
+
+def test_a_single_legal_action_draws_nothing_and_grows_a_chain():
+    rng = np.random.default_rng(8)
+    before = rng.bit_generator.state
+    res = search(GridWalk(goal=(9, 0)), only_plus_x, rng, horizon=3, scale=SCALE, rho=0.5, record_trace=True)
+    assert rng.bit_generator.state == before  # one option: no random draw (uct._pick)
+    assert res.actions.tolist() == [1, 1, 1]
+    for level in res.trace:
+        assert level.root_counts.tolist() == [0, 5, 0, 0, 0]  # every simulation passes the root (1 + 4) × 1
+        assert [n.depth for n in level.nodes] == list(range(level.depth_limit + 1))
+        np.testing.assert_array_equal(level.nodes[-1].features, level.root_features + np.array([level.depth_limit, 0]))
+        # one expansion per simulation until the chain reaches the limit, each rolled out to the limit
+        assert [len(r.actions) for r in level.rollouts] == list(range(level.depth_limit - 1, -1, -1))
+    assert res.simulations == 15 and res.rollout_steps == (2 + 1 + 0) + (1 + 0) + 0
+
+
+def test_states_with_no_legal_action_end_rollouts_and_descents():
+    """Nothing is legal left of x = 0: a simulation that steps there stops there, and is still backed up."""
+
+    def legal_fn(x):
+        return legal_from(np.ones(5, bool) if x[0] >= 0 else np.zeros(5, bool), 3)
+
+    res = run(GridWalk(goal=(3, 0)), legal_fn, 2, horizon=3, simulations_per_legal=6, final_exploration=0.0,
+              record_trace=True)  # fmt: skip
+    assert res.actions.tolist() == [1, 1, 1]
+    for level in res.trace:
+        assert int(level.root_counts.sum()) == 7 * 5
+        for e, r in zip(level.expansions, level.rollouts, strict=True):
+            if e.features[0] < 0:
+                assert len(r.actions) == 0
+            assert not np.any(r.features[:-1, 0] < 0)  # nothing is stepped from a state with no legal action
+    assert res.simulations == 3 * 7 * 5
+
+
+def test_rollouts_stop_at_a_done_state():
+    sim = GridWalk(goal=(5, 0), terminal=[(2, y) for y in range(-4, 5)])
+    res = run(sim, all_legal, 0, horizon=4, simulations_per_legal=2, rollout=lambda x: 1, record_trace=True)
+    stopped = 0
+    for level in res.trace:
+        depth_of = {n.node: n.depth for n in level.nodes}
+        for r in level.rollouts:
+            done = [tuple(f) in sim.terminal for f in r.features]
+            assert not any(done[:-1])
+            end = depth_of[r.node] + len(r.actions)
+            assert end == level.depth_limit or done[-1]
+            stopped += end < level.depth_limit and len(r.actions) > 0
+    assert stopped > 0
+
+
+def test_guided_rollouts_see_the_current_features():
+    def toward_x2(x):
+        return 1 if x[0] < 2 else 2
+
+    res = run(GridWalk(goal=(2, 0)), all_legal, 1, horizon=4, rollout=toward_x2, record_trace=True)
+    rollouts = [r for level in res.trace for r in level.rollouts]
+    assert sum(len(r.actions) for r in rollouts) == res.rollout_steps > 0
+    for r in rollouts:
+        assert r.actions.tolist() == [toward_x2(f) for f in r.features[:-1]]
+        assert r.masks.dtype == np.bool_ and r.masks.all()  # no legal set asked: recorded as all-ones
+
+
+def test_trace_records_masks_values_counts_and_features_exactly():
+    res = run(GridWalk(goal=(2, 3)), pattern_legal, 3, simulations_per_legal=3, record_trace=True)
+    assert res.n_levels == len(res.trace) == 4
+    for k, level in enumerate(res.trace):
+        np.testing.assert_array_equal(level.root_features, res.states[k])
+        np.testing.assert_array_equal(level.nodes[0].features, level.root_features)
+        assert level.nodes[0].node == 0 and level.nodes[0].depth == 0
+        legal = pattern_mask(level.root_features)
+        assert np.isnan(level.root_values[~legal]).all() and not np.isnan(level.root_values[legal]).any()
+        assert level.root_counts.dtype == np.int64 and level.root_counts[~legal].sum() == 0
+        assert level.root_values[level.chosen_action] == res.values[k]
+        assert level.next_done is False
+        if k + 1 < res.n_levels:
+            np.testing.assert_array_equal(level.next_features, res.states[k + 1])
+        depth_of = {n.node: n.depth for n in level.nodes}
+        for e in level.expansions:
+            assert e.depth == depth_of[e.node] == depth_of[e.parent] + 1
+        for r in level.rollouts:
+            assert r.masks.dtype == np.bool_ and r.masks.shape == (len(r.actions), 5)
+            for f, m in zip(r.features[:-1], r.masks, strict=True):
+                np.testing.assert_array_equal(m, pattern_mask(f))  # the legal mask each step was drawn from
+    np.testing.assert_array_equal(res.trace[-1].next_features, res.states[-1] + GridWalk.MOVES[res.actions[-1]])
+
+
+def test_best_values_are_nan_where_not_legal():
+    res = run(GridWalk(goal=(2, 3)), pattern_legal, 3, simulations_per_legal=2, value="best", record_trace=True)
+    for level in res.trace:
+        legal = pattern_mask(level.root_features)
+        assert np.isnan(level.root_values[~legal]).all() and np.isfinite(level.root_values[legal]).all()
+
+
+def test_the_done_real_step_is_recorded():
+    sim = GridWalk(start=(0, 0), goal=(1, 0), terminal=[(1, 0)])
+    res = run(sim, all_legal, 0, simulations_per_legal=10, final_exploration=0.0, record_trace=True)
+    assert res.done is True and res.trace[0].next_done is True
+    np.testing.assert_array_equal(res.trace[0].next_features, [1.0, 0.0])
+
+
+def test_integer_features_are_searched_as_float64():
+    res = search(IntGridWalk(goal=(2, 0)), all_legal, np.random.default_rng(0), horizon=2, scale=SCALE, rho=0.5,
+                 final_exploration=0.0, record_trace=True)  # fmt: skip
+    assert res.states.dtype == np.float64 and res.values.dtype == np.float64 and res.actions.dtype == np.int64
+    np.testing.assert_array_equal(res.states, [[0, 0], [1, 0]])
+    one = search(IntGridWalk(), all_legal, np.random.default_rng(0), horizon=1, scale=SCALE, rho=0.5)
+    assert one.states.dtype == np.float64
+    for level in res.trace:
+        assert level.next_features.dtype == np.float64
+        assert all(e.features.dtype == np.float64 for e in level.expansions)
+        assert all(r.features.dtype == np.float64 for r in level.rollouts)
+
+
+def test_rho_compares_feature_differences_divided_by_the_scale():
+    def depth_1(scale, rho):
+        res = run(GridWalk(goal=(5, 5)), all_legal, 0, horizon=2, scale=scale, rho=rho, record_trace=True)
+        return [n for n in res.trace[0].nodes if n.depth == 1]
+
+    assert len(depth_1(SCALE, 0.5)) == 5
+    assert len(depth_1(SCALE, 1.0)) == 5  # one step apart is not < ρ = 1
+    assert len(depth_1(np.full(2, 8.0), 0.5)) == 1  # |Δ| / 8 ≤ 0.25: all the same state
+
+
+def test_mean_backup_of_a_guided_window_is_the_mean_of_its_rewards():
+    sim = GridWalk(goal=(5, 0))
+    res = run(sim, all_legal, 0, horizon=3, simulations_per_legal=0, rollout=lambda x: 1, backup="mean",
+              record_trace=True)  # fmt: skip
+    values = res.trace[0].root_values
+    for a, move in enumerate(GridWalk.MOVES):
+        path = [move + np.array([k, 0]) for k in range(3)]  # a, then +x, +x
+        rewards = [1.0 / (1.0 + np.abs(p - sim.goal).sum()) ** 2 for p in path]
+        assert values[a] == pytest.approx(np.mean(rewards))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_best_value_guides_the_descent_too(seed):
+    """Exploration 0: the first window through 0 reaches R = 1, so "best" keeps every later simulation on 0; an
+    average would drop to 0.5 when the other child (R = 0) is tried and switch to 1 (R = 0.6)."""
+    res = search(TwoStep(), legal_two, np.random.default_rng(seed), horizon=2, exploration=0.0, scale=SCALE,
+                 rho=0.5, rollout=lambda x: 0, value="best", final_exploration=0.0, record_trace=True)  # fmt: skip
+    assert res.trace[0].root_counts.tolist() == [9, 1]
+    np.testing.assert_array_equal(res.trace[0].root_values, [1.0, 0.6])
+    assert res.actions[0] == 0 and res.values[0] == 1.0
+
+
+def legal_two(x):
+    return legal_from(np.ones(2, bool), 3)
+
+
+def test_unexpanded_actions_are_tried_in_random_order():
+    firsts = set()
+    for seed in range(8):
+        res = search(TwoStep(), legal_two, np.random.default_rng(seed), horizon=1, scale=SCALE, rho=0.5,
+                     record_trace=True)  # fmt: skip
+        firsts.add(res.trace[0].expansions[0].action)
+    assert firsts == {0, 1}
+
+
+@pytest.mark.parametrize("final", [0.5, 2.0])
+def test_best_value_final_choice_maximises_eq_1_with_the_best_samples(final):
+    res = run(GridWalk(goal=(4, 0)), all_legal, 3, exploration=0.7, final_exploration=final, value="best",
+              record_trace=True)  # fmt: skip
+    for level, value in zip(res.trace, res.values, strict=True):
+        n = level.root_counts
+        score = level.root_values + final * np.sqrt(np.log(n.sum()) / n)
+        assert score[level.chosen_action] == pytest.approx(score.max())
+        assert value == level.root_values[level.chosen_action]
+
+
+def test_tolerance_boundary_is_inclusive_and_prefer_gets_the_root_features():
+    """H = 1, goal one step along +x: best values are exactly 1 (+x) and 0.25 (stay)."""
+    seen = []
+
+    def likes_stay(x):
+        seen.append(np.array(x))
+        return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
+
+    def choose(**kw):
+        res = search(GridWalk(start=(1, 1), goal=(2, 1)), all_legal, np.random.default_rng(0), horizon=1,
+                     scale=SCALE, rho=0.5, final_exploration=0.0, value="best", **kw)  # fmt: skip
+        return int(res.actions[0])
+
+    assert choose(prefer=likes_stay) == 1  # the default tolerance is 0: the preference is not asked
+    assert not seen
+    assert choose(prefer=likes_stay, tolerance=0.75) == 0  # 0.25 >= 1 - 0.75
+    np.testing.assert_array_equal(seen, [[1.0, 1.0]])
+    assert choose(prefer=likes_stay, tolerance=0.7) == 1
+
+
+def test_defaults_and_timing():
+    sim = GridWalk(goal=(2, 2))
+    t0 = time.perf_counter()
+    res = search(sim, all_legal, np.random.default_rng(0), scale=SCALE, rho=0.5)
+    elapsed = time.perf_counter() - t0
+    assert res.n_levels == 4 and res.trace == ()  # H = 4, no trace
+    assert res.simulations == 4 * (1 + 4) * 5  # simulations_per_legal = 4
+    assert isinstance(res.seconds, float) and 0.0 <= res.seconds <= elapsed
+
+
+def test_more_errors_name_the_problem():
+    sim = GridWalk()
+    for name, args in (("seed", (1.5, 0, 0)), ("iteration", (0, -1, 0)), ("t", (0, 0, 2.5))):
+        with pytest.raises(ValueError, match=f"^{name} must be a non-negative integer"):
+            search_rng(*args)
+    with pytest.raises(ValueError, match=r"^simulations_per_legal must be an integer >= 0"):
+        run(sim, all_legal, 0, simulations_per_legal=-1)
+    with pytest.raises(ValueError, match=r"^exploration must be finite"):
+        run(sim, all_legal, 0, exploration=-1.0, final_exploration=0.5)
+    with pytest.raises(ValueError, match=r"^final_exploration must be finite and >= 0"):
+        run(sim, all_legal, 0, final_exploration=-1.0)
+    with pytest.raises(ValueError, match=r"^final_exploration must be finite and >= 0"):
+        run(sim, all_legal, 0, final_exploration=float("inf"))
+    with pytest.raises(ValueError, match="entries but states have 2 features"):
+        run(sim, all_legal, 0, scale=np.ones(3))
+
+    class Flat(GridWalk):
+        def features(self):
+            return np.zeros((1, 2))
+
+    with pytest.raises(ValueError, match=r"^sim\.features\(\) must have shape \(D,\)"):
+        run(Flat(), all_legal, 0)
