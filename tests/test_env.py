@@ -17,6 +17,8 @@ from pistam.env import (
     RewardWeights,
     action_index,
 )
+from pistam.env.actions import ACTION_LABELS
+from pistam.env.features import FEATURE_SCALE
 from pistam.env.handover import GRASP_RADIUS
 from pistam.env.scripted import reach_action, scripted_action
 
@@ -378,3 +380,270 @@ def test_reward_is_the_documented_formula_and_its_terms_are_reported(weights):
 def test_bad_world_settings_are_refused(bad):
     with pytest.raises(ValueError, match=r"RewardWeights|Presentation|presentation"):
         bad()
+
+
+# -- mutation-testing additions: exact values of the things the tests above only bound ----------------------
+
+
+def _joint_qpos(env, name):
+    return env.data.qpos[env.model.joint(name).qposadr[0]]
+
+
+def test_a_fresh_env_has_the_documented_defaults():
+    env = HandoverEnv()
+    assert (env.max_steps, env.n_substeps, env.render_size) == (100, 50, (240, 320))
+    assert env.render_mode is None and env.render() is None
+    assert env.action_labels == ACTION_LABELS
+    assert np.array_equal(env.feature_scale, FEATURE_SCALE)
+    assert env.attention is True and env.steps == 0 and env.success is False
+    s = env.get_state()
+    assert np.array_equal(s.drift, np.zeros(3)) and (s.presented, s.present_side) == (0.0, 1.0)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"render_mode": "human"}, "render_mode must be None or 'rgb_array'"),
+        ({"max_steps": 0}, "max_steps and n_substeps must be >= 1"),
+        ({"n_substeps": 0}, "max_steps and n_substeps must be >= 1"),
+        ({"reward_weights": 0.5}, "reward_weights must be a RewardWeights"),
+    ],
+)
+def test_bad_env_arguments_are_refused_with_their_name(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        HandoverEnv(**kwargs)
+
+
+def test_one_step_episodes_are_truncated_after_that_step():
+    env = HandoverEnv(max_steps=1, n_substeps=1)
+    env.reset(seed=0)
+    *_, terminated, truncated, info = env.step(action_index("B-N"))
+    assert (terminated, truncated, env.steps) == (False, True, 1)
+    assert info["success"] is False and info["attention"] == env.attention
+    env.close()
+
+
+@pytest.mark.parametrize(
+    "weights",
+    [
+        {"distance": 0.0, "centring": 0.0},
+        {"distance": 1.0, "centring": 0.0, "early_factor": 1.0},
+        {"distance_scale": 1.0},
+    ],
+)
+def test_reward_weights_at_their_bounds_are_accepted(weights):
+    assert RewardWeights(**weights) == RewardWeights(**{**RewardWeights().__dict__, **weights})
+    assert Presentation(rate=1.0).rate == 1.0
+
+
+@pytest.mark.parametrize("bad", [{"distance": -0.1}, {"distance_scale": 0.0}])
+def test_bad_reward_weights_are_refused(bad):
+    with pytest.raises(ValueError, match="RewardWeights"):
+        RewardWeights(**bad)
+
+
+def test_render_is_the_top_camera_at_the_render_size():
+    env = HandoverEnv(render_mode="rgb_array", render_size=(24, 32))
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (24, 32, 3) and image.dtype == np.uint8
+    assert np.array_equal(image, env.render_camera("camera_top"))
+    assert not np.array_equal(image, env.render_camera(-1))
+    assert not np.array_equal(image, env.render_camera("camera_bottom"))
+    env.close()
+    assert env._renderer is None
+    env.close()
+
+
+def test_reset_sets_the_start_exactly_and_reports_it(env):
+    _, info = env.reset(seed=1, options={"distance": 0.5, "lateral": 0.03, "heading": 0.2, "attention": False})
+    assert info == {"success": False, "attention": False}
+    assert (_joint_qpos(env, "base_x"), _joint_qpos(env, "base_y"), _joint_qpos(env, "base_yaw")) == (-0.5, 0.03, 0.2)
+    assert _joint_qpos(env, "human_head_yaw") == pytest.approx(1.2)
+    assert env.steps == 0 and env.get_state().present_side == 1.0
+    _, info = env.reset(seed=1, options={"attention": np.True_})
+    assert info["attention"] is True and _joint_qpos(env, "human_head_yaw") == 0.0
+    assert np.array_equal(env.data.mocap_pos[0], [0.035, 0.0, 0.54])
+
+
+def test_reset_draws_offsets_on_both_sides(env):
+    starts = np.array([env.reset(seed=s)[0][[F["base_y"], F["base_yaw"]]] for s in range(20)])
+    assert (starts < 0).any(axis=0).all() and (starts > 0).any(axis=0).all()
+
+
+@pytest.mark.parametrize("option", [{"distance": 0.05}, {"distance": 1.5}, {"lateral": -0.5}, {"heading": np.pi}])
+def test_reset_options_at_their_bounds_are_accepted(env, option):
+    env.reset(seed=0, options=option)
+    name, value = next(iter(option.items()))
+    joint = {"distance": "base_x", "lateral": "base_y", "heading": "base_yaw"}[name]
+    assert _joint_qpos(env, joint) == pytest.approx(-value if name == "distance" else value)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"distance": True}, r"reset option distance must be a number, got True"),
+        ({"distance": "0.5"}, r"reset option distance must be a number"),
+        ({"lateral": 0.7}, r"reset option lateral must be finite and in \[-0.5, 0.5\], got 0.7"),
+        ({"distance": float("nan")}, r"reset option distance must be finite and in \[0.05, 1.5\]"),
+        ({"attention": 1}, r"reset option attention must be True or False, got 1"),
+    ],
+)
+def test_bad_reset_options_are_refused_with_their_name(env, options, match):
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize("action", [True, N_ACTIONS, -1])
+def test_bad_actions_are_refused(env, action):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must be an int in \[0, 27\)"):
+        env.step(action)
+    assert env.steps == 0
+
+
+def test_steps_count_one_per_step_and_a_finished_handover_refuses_more(env):
+    for seed in range(4):
+        _scripted_episode(env, seed)
+        closed = env.features()[[F["lhand_closed"], F["rhand_closed"]]] > 0.5
+        grip = env.data.eq_active[[env._eq["l_grip"], env._eq["r_grip"]]]
+        assert list(grip.astype(bool)) == list(closed) and env.data.eq_active[env._eq["human_grip"]] == 0
+        steps = env.steps
+        with pytest.raises(RuntimeError, match="the handover is complete; call reset"):
+            env.step(action_index("B-N"))
+        assert env.steps == steps
+    env.reset(seed=0)
+    for k in range(1, 4):
+        env.step(action_index("B-N"))
+        assert env.steps == k
+
+
+@pytest.mark.parametrize(("name", "fwd", "left"), [("B-F", 0.05, 0.0), ("B-L", 0.0, 0.05)])
+def test_body_moves_are_turned_by_the_commanded_yaw(env, name, fwd, left):
+    env.reset(seed=0, options={"distance": 0.5, "lateral": 0.0, "heading": 0.5})
+    c, act = env.data.ctrl, env._act
+    x, y, yaw = c[act["base_x"]], c[act["base_y"]], c[act["base_yaw"]]
+    env.step(action_index(name))
+    assert c[act["base_x"]] == pytest.approx(x + np.cos(yaw) * fwd - np.sin(yaw) * left, abs=1e-12)
+    assert c[act["base_y"]] == pytest.approx(y + np.sin(yaw) * fwd + np.cos(yaw) * left, abs=1e-12)
+
+
+def test_arm_targets_stay_within_the_joint_limits(env):
+    env.reset(seed=0)
+    m = env.model
+    for name in ["LA-U"] * 15 + ["LA-B"] * 15 + ["RA-D"] * 15 + ["RA-F"] * 15:
+        env.step(action_index(name))
+        for side in "lr":
+            for j in env._arm_joints[side]:
+                lo, hi = m.jnt_range[j]
+                assert lo - 1e-12 <= env.data.ctrl[env._act[m.joint(j).name]] <= hi + 1e-12
+
+
+def test_the_human_step_is_the_documented_draws():
+    """Attention flips when the first draw is below its probability; the drift is 0.9·drift + scale·noise."""
+    env = HandoverEnv(attention=AttentionProcess(p_look_away=0.5, p_look_back=0.5))
+    env.reset(seed=5, options={"distance": 1.0, "attention": True})
+    drift, attention = np.zeros(3), True
+    flips = 0
+    for _ in range(12):
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = env.np_random.bit_generator.state
+        flip, noise = rng.random(), rng.standard_normal(3)
+        env.step(action_index("B-N"))
+        if flip < 0.5:
+            attention, flips = not attention, flips + 1
+        drift = np.clip(0.9 * drift + 0.003 * noise, -0.03, 0.03)
+        assert env.attention is attention
+        assert np.array_equal(env.data.mocap_pos[0], np.array([0.035, 0.0, 0.54]) + drift)
+        assert env.data.ctrl[env._act["human_head_yaw"]] == (0.0 if attention else 1.2)
+    assert 0 < flips < 12
+    env.close()
+
+
+def test_the_presented_hand_stops_its_gap_short_of_the_robot_hand():
+    env = HandoverEnv(
+        attention=AttentionProcess(p_look_away=0.0),
+        drift_scale=0.0,
+        presentation=Presentation(reach=1.0, rate=1.0),
+    )
+    env.reset(seed=0, options={"distance": 0.3, "lateral": -0.02, "heading": 0.0, "attention": True})
+    base = env.data.xpos[env._base_body, :2].copy()
+    *_, info = env.step(action_index("B-N"))
+    assert info["presented"] == 1.0 and env.get_state().presented == 1.0
+    aim = base + np.array([0.0, env.get_state().present_side * 0.06])
+    offset = env.data.mocap_pos[0][:2] - np.array([0.035, 0.0])  # from the hand's home, along ball home -> aim
+    assert np.hypot(*offset) == pytest.approx(np.hypot(*aim) - 0.12, abs=1e-9) and np.hypot(*offset) < 0.5
+    env.close()
+
+
+def test_a_snapshot_mid_presentation_restores_and_continues_identically():
+    env = HandoverEnv()
+    env.reset(seed=0, options={"distance": 0.3, "lateral": 0.0, "heading": 0.0, "attention": True})
+    start = env.get_state()
+    env.set_state(start)  # a snapshot at step 0 is valid
+    for _ in range(3):
+        env.step(action_index("B-N"))
+    snapshot = env.get_state()
+    assert 0.0 < snapshot.presented and snapshot.present_side in (-1.0, 1.0)
+    first = [env.step(action_index("LA-F"))[0] for _ in range(3)]
+    env.set_state(snapshot)
+    second = [env.step(action_index("LA-F"))[0] for _ in range(3)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, second, strict=True))
+    env.close()
+
+
+def _bad_snapshots(s):
+    import dataclasses
+
+    r = dataclasses.replace
+    huge = s.physics.copy()
+    huge[0] = 2e6
+    nan = s.physics.copy()
+    nan[0] = np.nan
+    return [
+        (r(s, physics=s.physics[:-1]), rf"snapshot\.physics must be a float array of shape \({s.physics.size},\)"),
+        (r(s, physics=s.physics.astype(int)), r"snapshot\.physics must be a float array"),
+        (r(s, physics=huge), r"snapshot\.physics must be finite and within ±1e\+06"),
+        (r(s, physics=nan), r"snapshot\.physics must be finite"),
+        (r(s, drift=np.zeros(2)), r"snapshot\.drift must be 3 finite numbers, got shape \(2,\)"),
+        (r(s, drift=np.array([0.0, np.inf, 0.0])), r"snapshot\.drift must be 3 finite numbers"),
+        (r(s, attention=1), r"snapshot\.attention must be True or False, got 1"),
+        (r(s, success="no"), r"snapshot\.success must be True or False, got 'no'"),
+        (r(s, steps=True), r"snapshot\.steps must be an int >= 0, got True"),
+        (r(s, steps=2.0), r"snapshot\.steps must be an int >= 0, got 2\.0"),
+        (r(s, steps=-1), r"snapshot\.steps must be an int >= 0, got -1"),
+        (r(s, presented=1.5), r"snapshot\.presented must be a number in \[0, 1\], got 1\.5"),
+        (r(s, presented="0.5"), r"snapshot\.presented must be a number"),
+        (r(s, present_side=0.0), r"snapshot\.present_side must be -1\.0 or 1\.0, got 0\.0"),
+        (r(s, rng_state={}), r"snapshot\.rng_state is not a PCG64 state"),
+        (np.zeros(3), r"set_state needs a HandoverSnapshot from get_state\(\), got ndarray"),
+    ]
+
+
+def test_each_bad_part_of_a_snapshot_is_named_and_changes_nothing(env):
+    env.reset(seed=0)
+    env.step(action_index("B-F"))
+    before, good = env.features(), env.get_state()
+    for bad, match in _bad_snapshots(good):
+        with pytest.raises(ValueError, match=match):
+            env.set_state(bad)
+        assert np.array_equal(env.features(), before) and env.steps == 1
+
+
+def test_snapshot_values_at_their_bounds_are_accepted(env):
+    import dataclasses
+
+    env.reset(seed=0)
+    s = env.get_state()
+    edge = s.physics.copy()
+    edge[0] = 1e6  # the time entry: harmless at the bound
+    for ok in [dataclasses.replace(s, presented=1.0, present_side=-1.0), dataclasses.replace(s, physics=edge)]:
+        env.set_state(ok)
+        assert env.get_state().present_side == ok.present_side and env.get_state().presented == ok.presented
+
+
+def test_features_with_base_at_refuses_bad_shapes(env):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"xy must have shape \(m, 2\), got \(2, 3\)"):
+        env.features_with_base_at(np.zeros((2, 3)))
