@@ -23,27 +23,9 @@ import pandas as pd
 from pistam.config import Config
 from pistam.env import ACTION_NAMES
 from pistam.env.simulator import HandoverSimulator
-from pistam.heatmaps import FAR_DISTANCE, REACH_DISTANCE, REFERENCE_START
+from pistam.heatmaps import REACH_DISTANCE, REFERENCE_START, STATEMENTS, statement_regions
 from pistam.loop import search_state
 from pistam.sta import HEATMAP_CELL, HEATMAP_EXTENT, grid_centres
-
-STATEMENTS = (
-    ("body_forward_far", "B-F", True),
-    ("body_forward_near", "B-F", False),
-    ("head_right_left", "H-R", True),
-    ("head_up_close", "H-U", True),
-)
-
-
-def regions(gx: np.ndarray, gy: np.ndarray) -> dict[str, np.ndarray]:
-    """The cells of each statement, as ``paper_statements`` defines them."""
-    distance, front = np.hypot(gx, gy), gx < 0
-    return {
-        "body_forward_far": front & (-gx >= FAR_DISTANCE) & (np.abs(gy) <= 0.10),
-        "body_forward_near": front & (distance <= REACH_DISTANCE),
-        "head_right_left": (gy >= 0.10) & (gx <= -0.15),
-        "head_up_close": front & (distance <= REACH_DISTANCE + 0.05),
-    }
 
 
 def main() -> None:
@@ -55,7 +37,7 @@ def main() -> None:
     sim = HandoverSimulator(env)
     xs, ys = grid_centres(HEATMAP_EXTENT, HEATMAP_CELL)
     gx, gy = np.meshgrid(xs, ys)
-    masks = regions(gx, gy)
+    masks = statement_regions(gx, gy)
     cells = sorted({(float(x), float(y)) for m in masks.values() for x, y in zip(gx[m], gy[m], strict=True)})
     cells = [(x, y) for x, y in cells if -x >= 0.05]
     start, rows = time.perf_counter(), []

@@ -53,6 +53,27 @@ FAR_DISTANCE = 0.30
 """Base–ball distance (m) from which the robot should still walk forward (paper Sec. V-B)."""
 
 
+STATEMENTS = (
+    ("body_forward_far", "B-F", True),
+    ("body_forward_near", "B-F", False),
+    ("head_right_left", "H-R", True),
+    ("head_up_close", "H-U", True),
+)
+"""The paper's heat-map statements (``paper_statements``): name, action, whether it should be afforded."""
+
+
+def statement_regions(gx: np.ndarray, gy: np.ndarray) -> dict[str, np.ndarray]:
+    """The cells of each statement (``paper_statements``) on a grid of base positions ``gx, gy`` (m, from the
+    ball), as boolean masks by statement name."""
+    distance, front = np.hypot(gx, gy), gx < 0
+    return {
+        "body_forward_far": front & (-gx >= FAR_DISTANCE) & (np.abs(gy) <= 0.10),
+        "body_forward_near": front & (distance <= REACH_DISTANCE),
+        "head_right_left": (gy >= 0.10) & (gx <= -0.15),
+        "head_up_close": front & (distance <= REACH_DISTANCE + 0.05),
+    }
+
+
 def paper_statements(maps: list[HeatMap], action_names) -> list[dict]:
     """The three heat-map statements of paper Sec. V-B, as fractions of 5 cm cells where each holds.
 
@@ -68,18 +89,11 @@ def paper_statements(maps: list[HeatMap], action_names) -> list[dict]:
     """
     log_f = np.stack([m.log_values for m in maps])  # (A, ny, nx)
     afforded = log_f >= log_f.max(axis=0) - np.log(2.0)
-    gx, gy = np.meshgrid(maps[0].x, maps[0].y)
-    distance = np.hypot(gx, gy)
-    front = gx < 0
+    regions = statement_regions(*np.meshgrid(maps[0].x, maps[0].y))
     index = {name: k for k, name in enumerate(action_names)}
-    regions = (
-        ("body_forward_far", "B-F", front & (-gx >= FAR_DISTANCE) & (np.abs(gy) <= 0.10), True),
-        ("body_forward_near", "B-F", front & (distance <= REACH_DISTANCE), False),
-        ("head_right_left", "H-R", (gy >= 0.10) & (gx <= -0.15), True),
-        ("head_up_close", "H-U", front & (distance <= REACH_DISTANCE + 0.05), True),
-    )
     rows = []
-    for name, action, region, wanted in regions:
+    for name, action, wanted in STATEMENTS:
+        region = regions[name]
         holds = afforded[index[action]][region] == wanted
         rows.append(
             dict(
