@@ -107,8 +107,12 @@ def test_finds_the_best_action_at_every_level(seed):
     np.testing.assert_array_equal(res.states, [[0, 0], [1, 0], [2, 0], [3, 0]])
 
 
-@pytest.mark.parametrize(("exploration", "final"), [(0.7, None), (0.7, 0.0), (0.3, 2.0)])
-def test_the_chosen_action_maximises_eq_1(exploration, final):
+@pytest.mark.parametrize(
+    ("exploration", "final", "value"),
+    [(0.7, None, "average"), (0.7, 0.0, "average"), (0.3, 2.0, "average"), (0.7, 0.5, "best"), (0.7, 2.0, "best")],
+)
+def test_the_chosen_action_maximises_eq_1(exploration, final, value):
+    """With ``value="best"`` the V of Eq. 1 is each edge's best sample, and the root values hold it."""
     sim = GridWalk(start=(0, 0), goal=(4, 0))
     res = run(
         sim,
@@ -116,6 +120,7 @@ def test_the_chosen_action_maximises_eq_1(exploration, final):
         3,
         exploration=exploration,
         final_exploration=final,
+        value=value,
         record_trace=True,
     )
     c = exploration if final is None else final
@@ -604,17 +609,6 @@ def test_unexpanded_actions_are_tried_in_random_order():
                      record_trace=True)  # fmt: skip
         firsts.add(res.trace[0].expansions[0].action)
     assert firsts == {0, 1}
-
-
-@pytest.mark.parametrize("final", [0.5, 2.0])
-def test_best_value_final_choice_maximises_eq_1_with_the_best_samples(final):
-    res = run(GridWalk(goal=(4, 0)), all_legal, 3, exploration=0.7, final_exploration=final, value="best",
-              record_trace=True)  # fmt: skip
-    for level, value in zip(res.trace, res.values, strict=True):
-        n = level.root_counts
-        score = level.root_values + final * np.sqrt(np.log(n.sum()) / n)
-        assert score[level.chosen_action] == pytest.approx(score.max())
-        assert value == level.root_values[level.chosen_action]
 
 
 def test_tolerance_boundary_is_inclusive_and_prefer_gets_the_root_features():
