@@ -275,6 +275,36 @@ def test_features_with_base_at_match_a_robot_standing_there(env):
     assert np.allclose(moved[1][robot_frame], now[robot_frame])
 
 
+def test_features_with_base_at_a_snapshot_read_it_and_leave_the_env_alone(env):
+    env.reset(seed=0, options={"distance": 0.5, "lateral": 0.1, "heading": 0.2, "attention": False})
+    env.step(action_index("LH-C"))
+    snapshot, xy = env.get_state(), np.array([[-0.5, 0.0], [-0.3, 0.1], [0.05, -0.2]])
+    expected, ball = env.features_with_base_at(xy), env.data.xpos[env.model.body("ball").id].copy()
+    other = HandoverEnv()
+    other.reset(seed=7, options={"attention": True})
+    before, features = other.get_state(), other.features()
+    moved = other.features_with_base_at(xy, snapshot)
+    assert moved.tobytes() == expected.tobytes()  # the closed hand and the attention bit of the snapshot too
+    assert moved[:, F["lhand_closed"]].all() and not moved[:, F["attention"]].any()
+    np.testing.assert_array_equal(other.ball_position(snapshot), ball)
+    np.testing.assert_array_equal(other.ball_position(), other.data.xpos[other.model.body("ball").id])
+    after = other.get_state()
+    assert np.array_equal(after.physics, before.physics) and np.array_equal(other.features(), features)
+    assert after.rng_state == before.rng_state and after.attention == before.attention
+    with pytest.raises(ValueError, match="HandoverSnapshot from get_state"):
+        other.features_with_base_at(xy, snapshot=object())
+
+
+def test_feature_groups_are_the_state_vector_in_order():
+    from pistam.env.features import FEATURE_GROUP_SLICES, FEATURE_GROUPS
+
+    assert [n for _, names in FEATURE_GROUPS for n in names] == list(FEATURE_NAMES)
+    assert len(FEATURE_NAMES) == 36 and FEATURE_NAMES[:2] == ("head_x", "head_y")
+    assert FEATURE_NAMES[-3:] == ("base_x", "base_y", "base_yaw")
+    for group, names in FEATURE_GROUPS:
+        assert FEATURE_NAMES[FEATURE_GROUP_SLICES[group]] == names
+
+
 def _looking(presentation=None):
     return HandoverEnv(attention=AttentionProcess(p_look_away=0.0, p_look_back=1.0), presentation=presentation)
 

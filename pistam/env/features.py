@@ -25,6 +25,8 @@ Out of view is represented, never NaN: a ball outside the image has its (u, v) c
 
 from __future__ import annotations
 
+from itertools import accumulate
+
 import mujoco
 import numpy as np
 
@@ -39,40 +41,32 @@ OUT_OF_VIEW = 2.0
 """Image coordinates are clipped to ±OUT_OF_VIEW; a ball behind the camera reads (OUT_OF_VIEW, OUT_OF_VIEW)."""
 
 
-def _hand(side: str) -> list[str]:
-    return [f"{side}hand_{k}" for k in ("x", "y", "z", "roll", "pitch", "yaw")]
-
-
-FEATURE_NAMES: tuple[str, ...] = (
-    "head_x",
-    "head_y",
-    "head_z",
-    "head_yaw",
-    "head_pitch",
-    *_hand("l"),
-    *_hand("r"),
-    "lhand_closed",
-    "rhand_closed",
-    "ball_x",
-    "ball_y",
-    "ball_z",
-    "ball_dist",
-    "ball_bearing",
-    "lhand_ball_dist",
-    "rhand_ball_dist",
-    "top_u",
-    "top_v",
-    "top_visible",
-    "bottom_u",
-    "bottom_v",
-    "bottom_visible",
-    "attention",
-    "base_x",
-    "base_y",
-    "base_yaw",
+FEATURE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("head_position", ("head_x", "head_y", "head_z")),
+    ("head_joints", ("head_yaw", "head_pitch")),
+    *(
+        (f"{side}hand_{part}", tuple(f"{side}hand_{k}" for k in keys))
+        for side in "lr"
+        for part, keys in (("position", ("x", "y", "z")), ("orientation", ("roll", "pitch", "yaw")))
+    ),
+    ("hands_closed", ("lhand_closed", "rhand_closed")),
+    ("ball_position", ("ball_x", "ball_y", "ball_z")),
+    ("ball_polar", ("ball_dist", "ball_bearing")),
+    ("grasp_distances", ("lhand_ball_dist", "rhand_ball_dist")),
+    *((camera, (f"{camera}_u", f"{camera}_v", f"{camera}_visible")) for camera in ("top", "bottom")),
+    ("attention", ("attention",)),
+    ("base", ("base_x", "base_y", "base_yaw")),
 )
+"""The state vector's one definition: named groups of features in order (``FeatureReader.read`` writes a
+group at a time); ``FEATURE_NAMES`` is their concatenation."""
+FEATURE_NAMES: tuple[str, ...] = tuple(name for _, names in FEATURE_GROUPS for name in names)
 N_FEATURES = len(FEATURE_NAMES)
 FEATURE_INDEX = {name: i for i, name in enumerate(FEATURE_NAMES)}
+_ENDS = tuple(accumulate(len(names) for _, names in FEATURE_GROUPS))
+FEATURE_GROUP_SLICES: dict[str, slice] = {
+    group: slice(end - len(names), end) for (group, names), end in zip(FEATURE_GROUPS, _ENDS, strict=True)
+}
+"""Where each group of ``FEATURE_GROUPS`` lies in the state vector."""
 
 
 def _scale(name: str) -> float:
@@ -122,6 +116,7 @@ class FeatureReader:
         self.cameras = tuple(model.camera(c).id for c in CAMERAS)
         self.head_qpos = (model.joint("head_yaw").qposadr[0], model.joint("head_pitch").qposadr[0])
         self.yaw_qpos = model.joint("base_yaw").qposadr[0]
+        self.base_qpos = (model.joint("base_x").qposadr[0], model.joint("base_y").qposadr[0])
 
     def grasp_distances(self, data: mujoco.MjData) -> np.ndarray:
         """Distance (m) of the left and right grasp points to the ball centre, shape (2,)."""
@@ -137,23 +132,39 @@ class FeatureReader:
         def in_base(p: np.ndarray) -> np.ndarray:
             return base_rot.T @ (p - base_pos)
 
-        out = np.empty(N_FEATURES)
-        out[0:3] = in_base(data.cam_xpos[self.cameras[0]])
-        out[3] = data.qpos[self.head_qpos[0]]
-        out[4] = data.qpos[self.head_qpos[1]]
-        for k, (site, body) in enumerate(zip(self.grasp, self.hands, strict=True)):
-            out[5 + 6 * k : 8 + 6 * k] = in_base(data.site_xpos[site])
-            out[8 + 6 * k : 11 + 6 * k] = _euler_zyx(base_rot.T @ data.xmat[body].reshape(3, 3))
-        out[17], out[18] = float(hands_closed[0]), float(hands_closed[1])
+        out, g = np.empty(N_FEATURES), FEATURE_GROUP_SLICES
+        out[g["head_position"]] = in_base(data.cam_xpos[self.cameras[0]])
+        out[g["head_joints"]] = data.qpos[self.head_qpos[0]], data.qpos[self.head_qpos[1]]
+        for side, site, body in zip("lr", self.grasp, self.hands, strict=True):
+            out[g[f"{side}hand_position"]] = in_base(data.site_xpos[site])
+            out[g[f"{side}hand_orientation"]] = _euler_zyx(base_rot.T @ data.xmat[body].reshape(3, 3))
+        out[g["hands_closed"]] = float(hands_closed[0]), float(hands_closed[1])
         ball_b = in_base(ball)
-        out[19:22] = ball_b
-        out[22] = np.hypot(ball_b[0], ball_b[1])
-        out[23] = np.arctan2(ball_b[1], ball_b[0])
-        out[24:26] = self.grasp_distances(data)
-        for k, cam in enumerate(self.cameras):
-            out[26 + 3 * k : 29 + 3 * k] = project(data.cam_xpos[cam], data.cam_xmat[cam], ball)
-        out[32] = float(attention)
-        out[33] = base_pos[0] - ball[0]
-        out[34] = base_pos[1] - ball[1]
-        out[35] = data.qpos[self.yaw_qpos]
+        out[g["ball_position"]] = ball_b
+        out[g["ball_polar"]] = np.hypot(ball_b[0], ball_b[1]), np.arctan2(ball_b[1], ball_b[0])
+        out[g["grasp_distances"]] = self.grasp_distances(data)
+        for camera, cam in zip(("top", "bottom"), self.cameras, strict=True):
+            out[g[camera]] = project(data.cam_xpos[cam], data.cam_xmat[cam], ball)
+        out[g["attention"]] = float(attention)
+        out[g["base"]] = base_pos[0] - ball[0], base_pos[1] - ball[1], data.qpos[self.yaw_qpos]
+        return out
+
+    def read_with_base_at(
+        self,
+        model: mujoco.MjModel,
+        scratch: mujoco.MjData,
+        xy: np.ndarray,
+        ball: np.ndarray,
+        hands_closed: tuple[bool, bool],
+        attention: bool,
+    ) -> np.ndarray:
+        """State vectors ``(m, N_FEATURES)`` with the base moved to each ``xy`` (m, (m, 2), relative to ``ball``,
+        the ball's world position), all else as in ``scratch`` (its ``qpos`` is overwritten). Kinematics only."""
+        out = np.empty((len(xy), N_FEATURES))
+        for k, (x, y) in enumerate(xy):
+            scratch.qpos[self.base_qpos[0]] = ball[0] + x
+            scratch.qpos[self.base_qpos[1]] = ball[1] + y
+            mujoco.mj_kinematics(model, scratch)
+            mujoco.mj_camlight(model, scratch)  # camera poses are not part of mj_kinematics
+            out[k] = self.read(scratch, hands_closed, attention)
         return out

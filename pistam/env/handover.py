@@ -13,7 +13,6 @@ same action gives bit-identical results: the search branches on this.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -22,128 +21,41 @@ import mujoco
 import numpy as np
 
 from pistam.env.actions import ACTION_LABELS, ACTION_NAMES, ACTIONS, N_ACTIONS
-from pistam.env.features import FEATURE_INDEX, FEATURE_NAMES, FEATURE_SCALE, N_FEATURES, FeatureReader
+from pistam.env.features import FEATURE_NAMES, FEATURE_SCALE, N_FEATURES, FeatureReader
+from pistam.env.kinematics import reach_targets
+from pistam.env.partner import ATTENTION_TURN, DRIFT_LIMIT, HUMAN_HAND_HOME, AttentionProcess, Presentation
+from pistam.env.reward import GRASP_RADIUS, RewardWeights, reward_terms
+from pistam.env.snapshot import PHYSICS_BOUND, HandoverSnapshot, check_snapshot
+from pistam.env.start import RESET_RANGES, START_DISTANCE, START_HEADING, START_LATERAL, draw_start
+
+__all__ = [  # the world's names, importable from here as before they had modules of their own
+    "ATTENTION_TURN",
+    "DRIFT_LIMIT",
+    "GRASP_RADIUS",
+    "HUMAN_HAND_HOME",
+    "PHYSICS_BOUND",
+    "RESET_RANGES",
+    "START_DISTANCE",
+    "START_HEADING",
+    "START_LATERAL",
+    "AttentionProcess",
+    "HandoverEnv",
+    "HandoverSnapshot",
+    "Presentation",
+    "RewardWeights",
+]
 
 SCENE_XML = Path(__file__).parent / "assets" / "scene.xml"
 BALL_HOME = np.array([0.0, 0.0, 0.56])
 """Nominal ball position (world, m): above the robot's cameras, held out by the kneeling human."""
-HUMAN_HAND_HOME = np.array([0.035, 0.0, 0.54])
-GRASP_RADIUS = 0.035
-"""A closed hand holds the ball only if its grasp point is within this distance (m) of the ball's centre."""
-START_DISTANCE = (0.45, 0.60)
-"""Δ: the robot starts this far (m) in front of the ball (paper Sec. V-B)."""
-START_LATERAL = 0.05
-"""Δ: lateral offset (m) drawn in ±START_LATERAL."""
-START_HEADING = np.deg2rad(10.0)
-"""Δ: heading offset (rad) drawn in ±START_HEADING."""
-RESET_RANGES = {"distance": (0.05, 1.5), "lateral": (-0.5, 0.5), "heading": (-np.pi, np.pi)}
-"""Allowed values (m, m, rad) of the reset options that fix a start; outside them the world is not modelled."""
-PHYSICS_BOUND = 1e6
-"""|value| above which a snapshot's physics state is refused (positions are metres, velocities m/s)."""
 ARM_HOME = {
     "l": (1.0, 0.35, -0.6, -1.2),
     "r": (1.0, -0.35, 0.6, 1.2),
 }
 """Initial (shoulder pitch, shoulder roll, elbow yaw, elbow roll) of each arm, rad."""
-ATTENTION_TURN = 1.2
-"""Human head yaw (rad) while looking away."""
-DRIFT_LIMIT = 0.03
-"""The hand's drift stays within ±DRIFT_LIMIT (m) per axis."""
 OBS_BOUND = 4.0
 """Every feature lies in ±OBS_BOUND: positions within the 1.5 m workspace, angles within ±π, image
 coordinates within ±2, bits in {0, 1}."""
-
-
-@dataclass(frozen=True)
-class AttentionProcess:
-    """Eye contact as a two-state Markov chain, one transition per env step."""
-
-    p_look_away: float = 0.05
-    """Probability per step that a human looking at the robot looks away."""
-    p_look_back: float = 0.15
-    """Probability per step that a human looking away looks back at the robot."""
-
-    @property
-    def stationary(self) -> float:
-        """Long-run fraction of steps with eye contact."""
-        return self.p_look_back / (self.p_look_away + self.p_look_back)
-
-
-@dataclass(frozen=True)
-class Presentation:
-    """The human presents the ball: approach, present, wait (the phases of handover studies).
-
-    While the human looks at the robot and the robot's base is within ``distance`` (m, horizontal) of the
-    ball's home, the presentation level p rises by ``rate`` per step towards 1; otherwise it falls by
-    ``rate`` towards 0. The hand holding the ball moves ``p · reach`` (m) from its home horizontally towards
-    the robot's nearer hand — the point ``side`` (m) to that side of the base centre, the side the ball is
-    on as the presentation starts (kept until it ends) — but never closer than ``gap`` (m) to that point.
-    The ball stays at its height, above both cameras.
-    ``reach = 0`` is a partner who holds the ball still (apart from the drift).
-    """
-
-    distance: float = 0.35
-    reach: float = 0.10
-    gap: float = 0.12
-    side: float = 0.06
-    rate: float = 0.25
-
-    def __post_init__(self) -> None:
-        for name in ("distance", "reach", "gap", "side", "rate"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"Presentation.{name} must be a finite number >= 0, got {value!r}")
-        if self.rate > 1:
-            raise ValueError(f"Presentation.rate must be in [0, 1], got {self.rate!r}")
-
-
-@dataclass(frozen=True)
-class RewardWeights:
-    """The terms of R(s) (paper Sec. V-A); see ``HandoverEnv``'s docstring for the formula."""
-
-    distance: float = 0.7
-    """Weight of the distance term exp(−d / distance_scale)."""
-    centring: float = 0.3
-    """Weight of the ball's centring in the better camera."""
-    distance_scale: float = 0.25
-    """Length scale (m) of the distance term."""
-    early_factor: float = 0.5
-    """R is multiplied by this while a hand is closed away from the ball."""
-
-    def __post_init__(self) -> None:
-        for name in ("distance", "centring", "distance_scale", "early_factor"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
-                raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
-        if self.distance + self.centring > 1 + 1e-12 or self.early_factor > 1 or self.distance_scale == 0:
-            raise ValueError(
-                "RewardWeights need distance + centring <= 1, early_factor <= 1 and distance_scale > 0 "
-                f"so that R stays in [0, 1]; got {self}"
-            )
-
-
-def _option(options: dict, name: str, default: float, bounds: tuple[float, float]) -> float:
-    """A numeric reset option (or ``default``), refused unless finite and within ``bounds``."""
-    value = options.get(name, default)
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"reset option {name} must be a number, got {value!r}")
-    if not bounds[0] <= float(value) <= bounds[1]:  # NaN fails this too
-        raise ValueError(f"reset option {name} must be finite and in [{bounds[0]:g}, {bounds[1]:g}], got {value!r}")
-    return float(value)
-
-
-@dataclass(frozen=True)
-class HandoverSnapshot:
-    """Everything needed to continue a simulation exactly: see ``HandoverEnv.get_state``."""
-
-    physics: np.ndarray
-    rng_state: dict = field(repr=False)
-    attention: bool
-    drift: np.ndarray
-    steps: int
-    success: bool
-    presented: float = 0.0
-    present_side: float = 1.0
 
 
 class HandoverEnv(gym.Env):
@@ -237,25 +149,7 @@ class HandoverEnv(gym.Env):
         (rad), ``attention`` (bool; default drawn from the attention process's stationary distribution).
         """
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"distance", "lateral", "heading", "attention"}
-        if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; use distance, lateral, heading, attention")
-        rng = self.np_random
-        draws = (
-            rng.uniform(*START_DISTANCE),
-            rng.uniform(-START_LATERAL, START_LATERAL),
-            rng.uniform(-START_HEADING, START_HEADING),
-            rng.random(),
-        )
-        distance = _option(options, "distance", draws[0], RESET_RANGES["distance"])
-        lateral = _option(options, "lateral", draws[1], RESET_RANGES["lateral"])
-        heading = _option(options, "heading", draws[2], RESET_RANGES["heading"])
-        attention = options.get("attention", draws[3] < self.attention_process.stationary)
-        if not isinstance(attention, (bool, np.bool_)):
-            raise ValueError(f"reset option attention must be True or False, got {attention!r}")
-        attention = bool(attention)
-
+        distance, lateral, heading, attention = draw_start(self.np_random, options, self.attention_process.stationary)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._set_joint(d, "base_x", BALL_HOME[0] - distance)
@@ -343,27 +237,11 @@ class HandoverEnv(gym.Env):
     def reward_terms(self, features: np.ndarray) -> dict[str, float]:
         """R(s) and its terms: ``reward``, ``reward_distance`` (exp(−d/scale)), ``reward_centring`` (max_k c_k),
         ``early_close`` (1.0 while a hand is closed away from the ball)."""
-        f, w = features, self.reward_weights
-        dist = min(f[FEATURE_INDEX["lhand_ball_dist"]], f[FEATURE_INDEX["rhand_ball_dist"]])
-        centring = max(
-            f[FEATURE_INDEX[f"{c}_visible"]]
-            * (1.0 - np.hypot(f[FEATURE_INDEX[f"{c}_u"]], f[FEATURE_INDEX[f"{c}_v"]]) / np.sqrt(2))
-            for c in ("top", "bottom")
-        )
-        early = any(
-            f[FEATURE_INDEX[f"{s}hand_closed"]] > 0.5 and f[FEATURE_INDEX[f"{s}hand_ball_dist"]] >= GRASP_RADIUS
-            for s in ("l", "r")
-        )
-        near = float(np.exp(-dist / w.distance_scale))
-        centring = max(float(centring), 0.0)
-        value = (w.distance * near + w.centring * centring) * (w.early_factor if early else 1.0)
-        value = 1.0 if self._success else float(np.clip(value, 0.0, 1.0))
-        return {"reward": value, "reward_distance": near, "reward_centring": centring, "early_close": float(early)}
+        return reward_terms(features, self.reward_weights, success=self._success)
 
     def hands_closed(self) -> tuple[bool, bool]:
         """Commanded hand states (left, right): True when closed."""
-        c = self.data.ctrl
-        return bool(c[self._act["l_finger_upper"]] > 0.5), bool(c[self._act["r_finger_upper"]] > 0.5)
+        return self._closed(self.data)
 
     @property
     def attention(self) -> bool:
@@ -396,7 +274,7 @@ class HandoverEnv(gym.Env):
 
     def set_state(self, snapshot: HandoverSnapshot) -> None:
         """Restore a snapshot taken by ``get_state`` (of this model); a bad snapshot changes nothing."""
-        self._check_snapshot(snapshot)
+        check_snapshot(snapshot, self._state_size, type(self.np_random.bit_generator))
         mujoco.mj_setState(self.model, self.data, snapshot.physics, self._state_sig)
         self.np_random.bit_generator.state = snapshot.rng_state
         self._attention = snapshot.attention
@@ -407,63 +285,44 @@ class HandoverEnv(gym.Env):
         self._success = snapshot.success
         mujoco.mj_forward(self.model, self.data)
 
-    def features_with_base_at(self, xy: np.ndarray) -> np.ndarray:
-        """State vectors with the base moved to ``xy`` (m, (m, 2), relative to the ball), all else as now.
+    def features_with_base_at(self, xy: np.ndarray, snapshot: HandoverSnapshot | None = None) -> np.ndarray:
+        """State vectors with the base moved to ``xy`` (m, (m, 2), relative to the ball), all else as now, or as
+        in ``snapshot`` (from ``get_state``; the env's own state is then neither read nor changed).
 
         Kinematics only (no physics): used to draw affordance heat-maps over base positions.
         """
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
         if xy.ndim != 2 or xy.shape[1] != 2:
             raise ValueError(f"xy must have shape (m, 2), got {xy.shape}")
-        s, m = self._scratch, self.model
+        if snapshot is not None:
+            s = self._snapshot_kinematics(snapshot)
+            ball = s.xpos[self._reader.ball_body].copy()
+            return self._reader.read_with_base_at(self.model, s, xy, ball, self._closed(s), snapshot.attention)
+        s = self._scratch
         s.qpos[:] = self.data.qpos
         s.mocap_pos[:] = self.data.mocap_pos
         s.mocap_quat[:] = self.data.mocap_quat
-        ball = self.data.xpos[m.body("ball").id]
-        out = np.empty((len(xy), N_FEATURES))
-        closed = self.hands_closed()
-        for k, (x, y) in enumerate(xy):
-            self._set_joint(s, "base_x", ball[0] + x)
-            self._set_joint(s, "base_y", ball[1] + y)
-            mujoco.mj_kinematics(m, s)
-            mujoco.mj_camlight(m, s)  # camera poses are not part of mj_kinematics
-            out[k] = self._reader.read(s, closed, self._attention)
-        return out
+        ball = self.data.xpos[self._reader.ball_body]
+        return self._reader.read_with_base_at(self.model, s, xy, ball, self.hands_closed(), self._attention)
+
+    def ball_position(self, snapshot: HandoverSnapshot | None = None) -> np.ndarray:
+        """The ball's world position (m, (3,)) now, or in ``snapshot`` (the env's own state is then untouched)."""
+        data = self.data if snapshot is None else self._snapshot_kinematics(snapshot)
+        return data.xpos[self._reader.ball_body].copy()
 
     # -- internals -----------------------------------------------------------------------------------------
 
-    def _check_snapshot(self, snapshot) -> None:
-        """Raise ValueError naming the first bad part of ``snapshot``, before anything is restored."""
+    def _snapshot_kinematics(self, snapshot: HandoverSnapshot) -> mujoco.MjData:
+        """A fresh ``MjData`` holding ``snapshot`` with its kinematics computed (never this env's own data)."""
+        check_snapshot(snapshot, self._state_size, type(self.np_random.bit_generator))
+        data = mujoco.MjData(self.model)
+        mujoco.mj_setState(self.model, data, snapshot.physics, self._state_sig)
+        mujoco.mj_kinematics(self.model, data)
+        return data
 
-        def bad(part: str, why: str) -> ValueError:
-            return ValueError(f"set_state: snapshot.{part} {why}; pass a HandoverSnapshot from get_state()")
-
-        if not isinstance(snapshot, HandoverSnapshot):
-            raise ValueError(f"set_state needs a HandoverSnapshot from get_state(), got {type(snapshot).__name__}")
-        physics = np.asarray(snapshot.physics)
-        if physics.shape != (self._state_size,) or not np.issubdtype(physics.dtype, np.floating):
-            raise bad("physics", f"must be a float array of shape ({self._state_size},), got {physics.shape}")
-        if not np.all(np.isfinite(physics)) or np.abs(physics).max(initial=0.0) > PHYSICS_BOUND:
-            raise bad("physics", f"must be finite and within ±{PHYSICS_BOUND:g}")
-        drift = np.asarray(snapshot.drift)
-        if drift.shape != (3,) or not np.all(np.isfinite(drift)):
-            raise bad("drift", f"must be 3 finite numbers, got shape {drift.shape}")
-        for part in ("attention", "success"):
-            if not isinstance(getattr(snapshot, part), (bool, np.bool_)):
-                raise bad(part, f"must be True or False, got {getattr(snapshot, part)!r}")
-        steps = snapshot.steps
-        if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)) or steps < 0:
-            raise bad("steps", f"must be an int >= 0, got {steps!r}")
-        presented = snapshot.presented
-        if not isinstance(presented, (int, float, np.floating)) or not 0.0 <= presented <= 1.0:
-            raise bad("presented", f"must be a number in [0, 1], got {presented!r}")
-        if snapshot.present_side not in (-1.0, 1.0):
-            raise bad("present_side", f"must be -1.0 or 1.0, got {snapshot.present_side!r}")
-        probe = type(self.np_random.bit_generator)()
-        try:
-            probe.state = snapshot.rng_state
-        except (TypeError, ValueError, KeyError) as error:
-            raise bad("rng_state", f"is not a {type(probe).__name__} state ({error!r})") from None
+    def _closed(self, data: mujoco.MjData) -> tuple[bool, bool]:
+        c = data.ctrl
+        return bool(c[self._act["l_finger_upper"]] > 0.5), bool(c[self._act["r_finger_upper"]] > 0.5)
 
     def _set_joint(self, data: mujoco.MjData, name: str, value: float) -> None:
         data.qpos[self.model.joint(name).qposadr[0]] = value
@@ -485,51 +344,21 @@ class HandoverEnv(gym.Env):
             for finger in ("upper", "lower"):
                 self._set_ctrl(f"{act.chain[0]}_finger_{finger}", act.delta[0])
 
+    def _reach(self, side: str, step_base: np.ndarray) -> None:
+        """Move the arm's joint targets so its grasp point moves by ``step_base`` (m, base frame), from the
+        commanded posture with the current base pose (``reach_targets`` on the scratch data)."""
+        joints = self._arm_joints[side]
+        names = [self.model.joint(j).name for j in joints]
+        self._scratch.qpos[:] = self.data.qpos
+        q = np.array([self.data.ctrl[self._act[n]] for n in names])
+        q = reach_targets(self.model, self._scratch, joints, q, self.model.site(f"{side}_grasp").id, step_base)
+        for n, value in zip(names, q, strict=True):
+            self._set_ctrl(n, value)
+
     def _set_ctrl(self, name: str, value: float) -> None:
         adr = self._act[name]
         lo, hi = self.model.actuator_ctrlrange[adr]
         self.data.ctrl[adr] = min(max(value, lo), hi)
-
-    def _reach(
-        self, side: str, step_base: np.ndarray, iterations: int = 30, damping: float = 0.02, tolerance: float = 5e-4
-    ) -> None:
-        """Move the arm's joint targets so its grasp point moves by ``step_base`` (m, base frame).
-
-        Damped least squares on the four arm joints, from the commanded posture with the current base pose,
-        until the grasp point is within ``tolerance`` of the target or stops getting closer; joint limits are
-        respected by clipping, so an unreachable target moves the hand as far as it can.
-        """
-        m, s = self.model, self._scratch
-        s.qpos[:] = self.data.qpos
-        joints = self._arm_joints[side]
-        adrs = [m.jnt_qposadr[j] for j in joints]
-        dofs = [m.jnt_dofadr[j] for j in joints]
-        names = [m.joint(j).name for j in joints]
-        q = np.array([self.data.ctrl[self._act[n]] for n in names])
-        lo, hi = m.jnt_range[joints, 0], m.jnt_range[joints, 1]
-        site = m.site(f"{side}_grasp").id
-        s.qpos[adrs] = q
-        mujoco.mj_kinematics(m, s)
-        base_rot = s.xmat[m.body("base").id].reshape(3, 3)
-        target = s.site_xpos[site] + base_rot @ step_base
-        jac = np.zeros((3, m.nv))
-        damped = damping**2 * np.eye(3)
-        previous = np.inf
-        for _ in range(iterations):
-            err = target - s.site_xpos[site]
-            distance = float(np.sqrt(err @ err))
-            if distance < tolerance or distance > previous - 1e-5:  # there, or stuck at a joint limit
-                break
-            previous = distance
-            mujoco.mj_comPos(m, s)
-            mujoco.mj_jacSite(m, s, jac, None, site)
-            j = jac[:, dofs]
-            dq = j.T @ np.linalg.solve(j @ j.T + damped, err)
-            q = np.clip(q + dq, lo, hi)
-            s.qpos[adrs] = q
-            mujoco.mj_kinematics(m, s)
-        for n, value in zip(names, q, strict=True):
-            self._set_ctrl(n, value)
 
     def _advance_human(self) -> None:
         """One step of the attention process, the presentation and the hand's drift (fixed draws per step)."""
