@@ -23,9 +23,16 @@ import pandas as pd
 from pistam.config import Config
 from pistam.env import ACTION_NAMES
 from pistam.env.simulator import HandoverSimulator
-from pistam.heatmaps import REACH_DISTANCE, REFERENCE_START, STATEMENTS, statement_regions
+from pistam.heatmaps import (
+    HEATMAP_CELL,
+    HEATMAP_EXTENT,
+    REACH_DISTANCE,
+    REFERENCE_START,
+    STATEMENTS,
+    grid_centres,
+    statement_regions,
+)
 from pistam.loop import search_state
-from pistam.sta import HEATMAP_CELL, HEATMAP_EXTENT, grid_centres
 
 
 def main() -> None:

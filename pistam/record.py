@@ -48,21 +48,21 @@ import datetime
 import hashlib
 import os
 import shutil
-import subprocess
-import sys
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
-from pistam.env import ACTION_NAMES, HandoverEnv
+from pistam.env import ACTION_NAMES
 from pistam.env.features import CAMERAS
 from pistam.events import Observer
-from pistam.record_blueprint import default_blueprint, layout
+from pistam.record_blueprint import default_blueprint
+from pistam.record_heatmaps import log_heatmaps
+from pistam.record_io import merge_recordings, read_entities, show_inline
 from pistam.record_scene import (
     FrameRenderer,
     PoseBuffer,
@@ -72,7 +72,24 @@ from pistam.record_scene import (
     world_points,
 )
 from pistam.record_search import log_search
+from pistam.record_trials import log_trial, sequence_column, trial_indexes
 from pistam.sta import REASON_NAMES
+
+if TYPE_CHECKING:
+    from pistam.env import HandoverEnv
+    from pistam.evaluate import Trial
+
+__all__ = [
+    "APPLICATION_ID",
+    "REASON_COLOURS",
+    "RerunObserver",
+    "merge_recordings",
+    "read_entities",
+    "record_model",
+    "record_trial",
+    "recording_id",
+    "show_inline",
+]
 
 APPLICATION_ID = "pistam"
 REASON_COLOURS = ((128, 128, 128), (40, 160, 60), (230, 150, 30), (60, 110, 220))
@@ -91,26 +108,6 @@ def _deterministic_batcher() -> rr.ChunkBatcherConfig:
     return rr.ChunkBatcherConfig(
         flush_tick=datetime.timedelta(days=365), flush_num_bytes=8 << 20, flush_num_rows=1 << 40
     )
-
-
-_VIRIDIS = np.array(
-    [[68, 1, 84], [72, 40, 120], [62, 74, 137], [49, 104, 142], [38, 130, 142], [31, 158, 137], [53, 183, 121],
-     [109, 205, 89], [180, 222, 44], [253, 231, 37]],
-    dtype=np.float64,
-)  # fmt: skip
-"""Viridis at 10 evenly spaced stops (matplotlib's values), interpolated linearly."""
-
-
-def _viridis(values: np.ndarray) -> np.ndarray:
-    """RGB uint8 ``(..., 3)`` of ``values`` in [0, 1]."""
-    pos = np.clip(values, 0.0, 1.0) * (len(_VIRIDIS) - 1)
-    lo = np.minimum(pos.astype(np.int64), len(_VIRIDIS) - 2)
-    w = (pos - lo)[..., None]
-    return np.rint(_VIRIDIS[lo] * (1 - w) + _VIRIDIS[lo + 1] * w).astype(np.uint8)
-
-
-def _seq(name: str, values) -> rr.TimeColumn:
-    return rr.TimeColumn(name, sequence=np.asarray(values, dtype=np.int64))
 
 
 class RerunObserver(Observer):
@@ -178,7 +175,6 @@ class RerunObserver(Observer):
         self._ball_id = env.model.body("ball").id
         self._poses = PoseBuffer(env.model)
         self._renderer: FrameRenderer | None = None
-        self._heat_env = HandoverEnv()  # private: affordance_heatmaps resets the env it is given
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         log_geometry(rec, env.model)
         log_cameras(rec, self._width, self._height)
@@ -253,7 +249,6 @@ class RerunObserver(Observer):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        self._heat_env.close()
 
     def _ball_xy(self) -> np.ndarray:
         return self.env.data.xpos[self._ball_id, :2].copy()
@@ -282,8 +277,9 @@ class RerunObserver(Observer):
         rec.log("rollin/reward", rr.Scalars(float(reward)))
         rec.log("rollin/action", rr.TextLog(f"t={t}: {ACTION_NAMES[action]}"))
         self._poses.add(self.env.data)
-        self._poses.send(rec, [_seq("iteration", [iteration]), _seq("rollin_step", [t])])
-        self._log_ball_pixels(features[None, :], [_seq("iteration", [iteration]), _seq("rollin_step", [t])])
+        indexes = [sequence_column("iteration", [iteration]), sequence_column("rollin_step", [t])]
+        self._poses.send(rec, indexes)
+        self._log_ball_pixels(features[None, :], indexes)
 
     def _log_ball_pixels(self, features: np.ndarray, indexes: list[rr.TimeColumn]) -> None:
         for cam in CAMERAS:
@@ -299,49 +295,8 @@ class RerunObserver(Observer):
     # -- models and heat-maps --------------------------------------------------------------------------------
 
     def model_fitted(self, *, algorithm, iteration, theta, policy, dataset, env) -> None:
-        from pistam.heatmaps import affordance_heatmaps
-
-        maps = affordance_heatmaps(theta, env=self._heat_env)
-        ball = self._heat_env.data.xpos[self._ball_id]
         self._time(iteration=iteration)
-        for hm in maps:
-            name = theta.action_names[hm.action]
-            lv = np.where(np.isfinite(hm.log_values), hm.log_values, -np.inf)
-            top = float(lv.max()) if np.isfinite(lv).any() else 0.0
-            floor = top - self.heatmap_nats
-            shown = np.clip(np.where(np.isfinite(lv), lv, floor), floor, top)
-            norm = (shown - floor) / self.heatmap_nats  # row i is y[i]: rows run along +y (left)
-            xmin, _, ymin, _ = hm.extent
-            self.rec.log(
-                f"world/heatmaps/{name}",
-                rr.GridMap(
-                    data=np.ascontiguousarray((norm * 255).astype(np.uint8)).tobytes(),
-                    format=rr.components.ImageFormat(
-                        width=len(hm.x), height=len(hm.y), color_model="L", channel_datatype="U8"
-                    ),
-                    cell_size=hm.cell,
-                    translation=[ball[0] + xmin, ball[1] + ymin, 0.002],
-                    colormap="viridis",
-                    opacity=0.8,
-                ),
-            )
-            self.rec.log(
-                f"heatmaps/{name}",
-                rr.Image(_viridis(norm[::-1])),  # image rows top-down: +y (robot's left) up, +x right
-                rr.AnyValues(
-                    action_name=name,
-                    cell=hm.cell,
-                    extent=list(hm.extent),
-                    shape=[len(hm.y), len(hm.x)],
-                    x=hm.x,
-                    y=hm.y,
-                    log_f=shown.ravel(),  # (ny·nx,), row-major, row i = y[i]; floored at log_floor
-                    log_max=top,
-                    log_floor=floor,
-                    active=bool(theta.active[hm.action]),
-                ),
-            )
-            self.counts["heatmaps"] += 1
+        self.counts["heatmaps"] += log_heatmaps(self.rec, theta, env=env, nats=self.heatmap_nats)
 
     # -- evaluation ----------------------------------------------------------------------------------------
 
@@ -370,42 +325,11 @@ class RerunObserver(Observer):
             self.counts["frames"] += len(images)
 
     def trial_done(self, *, algorithm, iteration, trial, result) -> None:
-        rec, n = self.rec, result.steps_taken
-        steps = np.arange(n + 1)
-
-        def indexes(k: np.ndarray) -> list[rr.TimeColumn]:
-            return [
-                _seq("iteration", np.full(len(k), iteration)),
-                _seq("trial", np.full(len(k), trial)),
-                _seq("episode_step", k),
-                rr.TimeColumn("sim_time", duration=k * self._dt),
-            ]
-
-        root = f"eval/iteration_{iteration}/trial_{trial}"
-        p = world_points(result.states, self._ball_xy())
-        robot = np.stack([p["base"], p["lhand"], p["rhand"]], axis=1).reshape(-1, 3)
-        rec.send_columns(
-            f"{root}/robot",
-            indexes=indexes(steps),
-            columns=rr.Points3D.columns(positions=robot).partition([3] * (n + 1)),
-        )
-        rec.send_columns(
-            f"{root}/reward", indexes=indexes(steps[1:]), columns=rr.Scalars.columns(scalars=result.rewards)
-        )
-        rec.send_columns(
-            f"{root}/outcome",
-            indexes=indexes(steps[-1:]),
-            columns=rr.AnyValues.columns(
-                success=[bool(result.success)], mean_reward=[result.mean_reward], steps_taken=[n], seed=[result.seed]
-            ),
-        )
-        rec.send_columns(
-            f"{root}/path",
-            indexes=indexes(steps[:1]),
-            columns=rr.LineStrips3D.columns(strips=[p["base"], p["rhand"]], radii=[0.004, 0.002]).partition([2]),
-        )
+        indexes = trial_indexes(iteration, trial, self._dt)
+        log_trial(self.rec, iteration=iteration, trial=trial, result=result, ball_xy=self._ball_xy(), indexes=indexes)
         if trial < self.scene_trials:
-            self._poses.send(rec, indexes(steps[1 : len(self._poses) + 1]))
+            steps = np.arange(result.steps_taken + 1)
+            self._poses.send(self.rec, indexes(steps[1 : len(self._poses) + 1]))
             self._log_ball_pixels(result.states[1:], indexes(steps[1:]))
 
     def iteration_done(self, *, algorithm, iteration, summary) -> None:
@@ -422,58 +346,55 @@ class RerunObserver(Observer):
         self._close_part()  # the iteration's part is complete on disk before the run's manifest says so
 
 
-def merge_recordings(parts: list[Path], path: Path) -> None:
-    """``rerun rrd merge`` of ``parts`` into ``path``, through a temporary file (``path`` is never partial)."""
-    from pistam.artifacts import atomic_path
-
-    with atomic_path(path) as tmp:
-        done = subprocess.run(
-            [sys.executable, "-m", "rerun", "rrd", "merge", *map(str, parts), "-o", str(tmp)],
-            capture_output=True,
-            text=True,
-        )
-        if done.returncode != 0:
-            raise RuntimeError(f"rerun rrd merge failed for {path}: {done.stderr.strip()[-500:]}")
+# ----------------------------------------------------------------------------- one-off recordings
 
 
-def read_entities(path: str | Path) -> dict[str, list]:
-    """The chunks of a recording as ``{entity path: [pyarrow.RecordBatch, …]}`` (static ones included)."""
-    from rerun.chunk import RrdReader
-
-    out: dict[str, list] = {}
-    for chunk in RrdReader(path).stream().to_chunks():
-        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
-    return out
-
-
-def show_inline(
-    source: str | Path | rr.RecordingStream,
+def record_trial(
+    path: str | Path,
+    env: HandoverEnv,
+    act: Callable[[np.ndarray], int],
     *,
-    blueprint: rrb.Blueprint | None = None,
-    width: int | str = "auto",
-    height: int = 720,
-) -> None:
-    """Show a recording (an ``.rrd`` path or a live ``RecordingStream``) in a notebook cell, once.
+    seed: int,
+    steps: int | None = None,
+    config: Any = None,
+    algorithm: str = "scripted",
+    **observer_options: Any,
+) -> Trial:
+    """One evaluation trial of ``act`` on ``env`` (``pistam.evaluate.run_trial`` from the Δ start of ``seed``,
+    at most ``steps`` steps, default ``env.max_steps``) written to ``path`` as a recording of its own.
 
-    ``blueprint`` is the layout (default: ``pistam.record_blueprint.layout()``, every view, side panels
-    collapsed); a notebook passes ``layout(*parts)`` with the parts it logs. ``width`` is in pixels or ``"auto"`` (the
-    cell's width), ``height`` in pixels. It displays the viewer itself and returns None, so that a cell ending in
-    ``show_inline(...)`` does not show a second copy. The data is sent to the live viewer only: a saved notebook
-    shows an empty widget until the cell is run again (or open the ``.rrd`` with ``rerun``). Needs
-    ``rerun-sdk[notebook]``. With ``RERUN_NOTEBOOK_ASSET=inline`` set before rerun is imported, the viewer's
-    JavaScript is embedded in the notebook (no asset server needed).
+    ``config`` names the recording (default ``Config(seed=seed)``); ``observer_options`` go to
+    ``RerunObserver``. Returns the trial.
     """
-    from rerun.chunk import RrdReader
-    from rerun.notebook import Viewer
+    from pistam.config import Config
+    from pistam.evaluate import run_trial
 
-    blueprint = layout() if blueprint is None else blueprint
-    if isinstance(source, rr.RecordingStream):
-        viewer = Viewer(width=width, height=height, recording=source, blueprint=blueprint)
-    else:
-        reader = RrdReader(source)
-        entry = reader.recordings()[0]
-        rec = rr.RecordingStream(entry.application_id, recording_id=entry.recording_id)
-        rec.set_log_time_enabled(False)
-        viewer = Viewer(width=width, height=height, recording=rec, blueprint=blueprint)
-        rec.send_chunks(reader.stream(store=entry))
-    viewer.display()
+    observer = RerunObserver(path, **observer_options)
+    observer.run_started(algorithm=algorithm, config=config or Config(seed=seed), env=env)
+    steps = env.max_steps if steps is None else steps
+    trial = run_trial(env, act, seed=seed, steps=steps, observer=observer, algorithm=algorithm)
+    observer.run_done(algorithm=algorithm)
+    return trial
+
+
+def record_model(
+    path: str | Path,
+    theta: Any,
+    *,
+    env: HandoverEnv,
+    config: Any,
+    iteration: int = 0,
+    policy: Any = None,
+    dataset: Any = None,
+    algorithm: str = "pistam",
+    **observer_options: Any,
+) -> Path:
+    """``theta``'s heat-maps (every action, as at ``iteration`` of a run) and the scene of ``env`` written to
+    ``path`` as a recording of their own; ``config`` names it. Returns ``path``."""
+    observer = RerunObserver(path, **observer_options)
+    observer.run_started(algorithm=algorithm, config=config, env=env)
+    observer.model_fitted(
+        algorithm=algorithm, iteration=iteration, theta=theta, policy=policy, dataset=dataset, env=env
+    )
+    observer.run_done(algorithm=algorithm)
+    return observer.path

@@ -26,7 +26,6 @@ attention bit still separates actions seen with and without eye contact (the soc
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -159,6 +158,32 @@ class Theta:
             raise ValueError(f"{path} is not a pistam theta file: {error}") from None
 
 
+def _check_fit_inputs(states, actions, action_names, feature_names) -> tuple[np.ndarray, np.ndarray]:
+    """``states (n, D)`` as float64 and ``actions (n,)``, refused with a message unless they are a dataset that
+    ``fit_theta`` can fit (D = ``len(feature_names)``, integer labels in ``[0, len(action_names))``)."""
+    states = np.asarray(states, dtype=np.float64)
+    actions = np.asarray(actions)
+    a, d = len(action_names), len(feature_names)
+    if a < 1 or d < 1:
+        raise ValueError(f"need at least one action and one feature name, got A={a}, D={d}")
+    if states.ndim != 2 or states.shape[1] != d:
+        raise ValueError(f"states must have shape (n, {d}) to match feature_names, got {states.shape}")
+    if actions.shape != (len(states),):
+        raise ValueError(f"actions must have shape ({len(states)},) like states, got {actions.shape}")
+    if len(states) == 0:
+        raise ValueError("cannot fit theta on an empty dataset; collect state-action pairs first")
+    if not np.all(np.isfinite(states)):
+        bad = sorted({feature_names[i] for i in np.nonzero(~np.isfinite(states))[1]})
+        raise ValueError(f"states contain NaN or inf in features {bad}; clean or drop those rows")
+    if not np.issubdtype(actions.dtype, np.integer):
+        raise ValueError(f"actions must be integer action indices, got dtype {actions.dtype}")
+    if actions.min() < 0 or actions.max() >= a:
+        raise ValueError(
+            f"action labels must lie in [0, {a}) (one per action_names), got range [{actions.min()}, {actions.max()}]"
+        )
+    return states, actions
+
+
 def fit_theta(
     states,
     actions,
@@ -187,26 +212,7 @@ def fit_theta(
     True scales each action's mixture weights by its share of the labels, n_a / n, so that f_a(s) = p(s, a)
     and Eq. 2 compares actions as a classifier would (λ = ½ max_a p(a | s) · p(s)).
     """
-    states = np.asarray(states, dtype=np.float64)
-    actions = np.asarray(actions)
-    a, d = len(action_names), len(feature_names)
-    if a < 1 or d < 1:
-        raise ValueError(f"need at least one action and one feature name, got A={a}, D={d}")
-    if states.ndim != 2 or states.shape[1] != d:
-        raise ValueError(f"states must have shape (n, {d}) to match feature_names, got {states.shape}")
-    if actions.shape != (len(states),):
-        raise ValueError(f"actions must have shape ({len(states)},) like states, got {actions.shape}")
-    if len(states) == 0:
-        raise ValueError("cannot fit theta on an empty dataset; collect state-action pairs first")
-    if not np.all(np.isfinite(states)):
-        bad = sorted({feature_names[i] for i in np.nonzero(~np.isfinite(states))[1]})
-        raise ValueError(f"states contain NaN or inf in features {bad}; clean or drop those rows")
-    if not np.issubdtype(actions.dtype, np.integer):
-        raise ValueError(f"actions must be integer action indices, got dtype {actions.dtype}")
-    if actions.min() < 0 or actions.max() >= a:
-        raise ValueError(
-            f"action labels must lie in [0, {a}) (one per action_names), got range [{actions.min()}, {actions.max()}]"
-        )
+    states, actions = _check_fit_inputs(states, actions, action_names, feature_names)
     mps = min_samples_per_component
     if k_max < 1 or min_samples < 1 or mps < 1 or not reg_covar > 0:
         raise ValueError(
@@ -215,6 +221,7 @@ def fit_theta(
         )
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {ENCODINGS}, got {encoding!r}")
+    a = len(action_names)
     continuous, bits = split(states, encoding)
     bit_log_p = None
     if encoding:
@@ -247,11 +254,6 @@ def log_affordances(theta: Theta, states) -> np.ndarray:
     out = mixture_log_density((continuous - theta.shift) / theta.scale, theta._prepared)
     out = out + bernoulli_log_likelihood(theta.bit_log_p, bits)
     return out[0] if single else out
-
-
-def affordances(theta: Theta, states) -> np.ndarray:
-    """``f_a(s) = exp(log_affordances(theta, states))``, ``(n, A)`` or ``(A,)``."""
-    return np.exp(log_affordances(theta, states))
 
 
 # ----------------------------------------------------------------------------- legal actions
@@ -331,125 +333,3 @@ def all_legal(n_actions: int) -> LegalSet:
         np.zeros(n_actions),
         -np.inf,
     )
-
-
-# ----------------------------------------------------------------------------- maps
-
-
-def phi(maps) -> np.ndarray:
-    """Combine per-action maps ``A_E^j`` ``(A, ...)`` into one map ``A_E`` ``(...)`` (Sec. III).
-
-    Each map is divided by its own maximum, then the pointwise maximum over actions
-    is taken: "where is some action of the handover afforded", in ``[0, 1]``.
-    A map that is 0 everywhere stays 0.
-    """
-    maps = np.asarray(maps, dtype=np.float64)
-    if maps.ndim < 2 or maps.shape[0] == 0:
-        raise ValueError(f"maps must have shape (A, ...) with A >= 1 and a map per action, got {maps.shape}")
-    if not np.isfinite(maps).all() or (maps < 0).any():
-        raise ValueError("maps must be finite and non-negative (affordances, not log-affordances)")
-    peak = maps.reshape(len(maps), -1).max(axis=1)
-    peak = np.where(peak > 0, peak, 1.0).reshape((-1,) + (1,) * (maps.ndim - 1))
-    return (maps / peak).max(axis=0)
-
-
-@dataclass(frozen=True, eq=False)
-class HeatMap:
-    """Affordance of one action over robot base positions.
-
-    ``values (ny, nx)`` affordance ``f_a``, ``log_values (ny, nx)``, ``x (nx,)`` and
-    ``y (ny,)`` cell centres (row ``i`` is ``y[i]``, column ``j`` is ``x[j]``),
-    ``cell`` the cell size in metres, ``extent (xmin, xmax, ymin, ymax)``.
-    """
-
-    values: np.ndarray
-    log_values: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    cell: float
-    extent: tuple[float, float, float, float]
-    action: int
-
-
-HEATMAP_EXTENT = (-0.75, 0.10, -0.40, 0.40)
-"""Default heat-map extent (xmin, xmax, ymin, ymax), metres of base position relative to the ball."""
-HEATMAP_CELL = 0.05
-"""Default heat-map cell size: 5 cm, as in the paper's Fig. heat-maps."""
-
-
-def grid_centres(extent, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Cell centres ``x (nx,)``, ``y (ny,)`` of ``extent`` cut into ``cell``-sized cells (a whole number)."""
-    if not cell > 0:
-        raise ValueError(f"cell must be > 0 metres, got {cell}")
-    xmin, xmax, ymin, ymax = (float(v) for v in extent)
-    counts = []
-    for lo, hi, axis in ((xmin, xmax, "x"), (ymin, ymax, "y")):
-        n = (hi - lo) / cell
-        if not (hi > lo and abs(n - round(n)) < 1e-6):
-            raise ValueError(
-                f"extent along {axis} [{lo}, {hi}] must be increasing and a whole number of "
-                f"{cell} m cells (got {n:.4f}); widen or shrink it"
-            )
-        counts.append(round(n))
-    return xmin + (np.arange(counts[0]) + 0.5) * cell, ymin + (np.arange(counts[1]) + 0.5) * cell
-
-
-def affordance_grids(
-    theta: Theta,
-    make_states: Callable[[np.ndarray], np.ndarray],
-    *,
-    extent: tuple[float, float, float, float] = HEATMAP_EXTENT,
-    cell: float = HEATMAP_CELL,
-) -> list[HeatMap]:
-    """The heat-map of every action (one ``HeatMap`` per action), from one evaluation of all cells.
-
-    ``make_states(xy (m, 2)) -> (m, D)`` builds the state for a robot base at each ``(x, y)`` (metres
-    relative to the ball). ``extent`` must span a whole number of cells along both axes.
-    """
-    x, y = grid_centres(extent, cell)
-    gx, gy = np.meshgrid(x, y)
-    xy = np.column_stack([gx.ravel(), gy.ravel()])
-    states = np.asarray(make_states(xy), dtype=np.float64)
-    d = len(theta.feature_names)
-    if states.shape != (len(xy), d):
-        raise ValueError(f"make_states must return shape ({len(xy)}, {d}), got {states.shape}")
-    log_values = log_affordances(theta, states).T.reshape(theta.n_actions, len(y), len(x))
-    box = tuple(float(v) for v in extent)
-    return [HeatMap(np.exp(lv), lv, x, y, float(cell), box, a) for a, lv in enumerate(log_values)]
-
-
-def affordance_grid(
-    theta: Theta,
-    action: int,
-    make_states: Callable[[np.ndarray], np.ndarray],
-    *,
-    extent: tuple[float, float, float, float] = HEATMAP_EXTENT,
-    cell: float = HEATMAP_CELL,
-) -> HeatMap:
-    """The heat-map of one action: ``f_action`` at the centres of ``cell``-sized cells of ``extent``."""
-    if not 0 <= action < theta.n_actions:
-        raise ValueError(f"action must be in [0, {theta.n_actions}), got {action}")
-    return affordance_grids(theta, make_states, extent=extent, cell=cell)[action]
-
-
-def reference_states(
-    reference, feature_names, x_name: str = "base_x", y_name: str = "base_y"
-) -> Callable[[np.ndarray], np.ndarray]:
-    """A ``make_states`` for ``affordance_grid``: copies ``reference (D,)`` per cell and
-    overwrites the ``x_name`` / ``y_name`` columns with the base position."""
-    reference = np.asarray(reference, dtype=np.float64)
-    names = list(feature_names)
-    if reference.shape != (len(names),):
-        raise ValueError(f"reference must have shape ({len(names)},) like feature_names, got {reference.shape}")
-    for name in (x_name, y_name):
-        if name not in names:
-            raise ValueError(f"feature {name!r} not in feature_names; pass x_name/y_name that exist")
-    ix, iy = names.index(x_name), names.index(y_name)
-
-    def make_states(xy: np.ndarray) -> np.ndarray:
-        states = np.tile(reference, (len(xy), 1))
-        states[:, ix] = xy[:, 0]
-        states[:, iy] = xy[:, 1]
-        return states
-
-    return make_states

@@ -7,11 +7,11 @@ import pytest
 from matplotlib import image as plt_image
 from matplotlib.colors import to_rgba
 
-from pistam import figures
+from pistam import figures, heatmaps
 from pistam.config import Config
 from pistam.env import ACTION_NAMES
 from pistam.experiment import reproduce
-from pistam.heatmaps import affordance_heatmaps
+from pistam.heatmaps import affordance_heatmaps, social_rule_log_affordances
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -24,7 +24,7 @@ def experiment(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def eye_contact(experiment):
-    return figures.eye_contact_theta(experiment[0])
+    return heatmaps.eye_contact_theta(experiment[0])
 
 
 def _container(ax, label):
@@ -112,8 +112,8 @@ def test_time_bars_are_iteration_seconds(experiment):
 def test_heatmaps_show_the_grid_of_each_action(experiment):
     _, exp = experiment
     theta = exp.runs["pistam"].theta
-    _, axes = figures.figure_heatmaps(theta)
     maps = affordance_heatmaps(theta)
+    _, axes = figures.figure_heatmaps(maps)
     assert list(axes) == ["B-F", "H-R", "H-U"]
     for name, ax in axes.items():
         assert f"({name})" in ax.get_title()
@@ -121,9 +121,13 @@ def test_heatmaps_show_the_grid_of_each_action(experiment):
         shown = np.asarray(image.get_array())
         heatmap = maps[ACTION_NAMES.index(name)]
         assert shown.shape == (len(heatmap.y), len(heatmap.x)) == (16, 17)
-        np.testing.assert_array_equal(shown, figures.clipped_log_map(heatmap))
+        np.testing.assert_array_equal(shown, heatmaps.log_window(heatmap, figures.HEATMAP_DYNAMIC_RANGE).relative)
         if theta.active[ACTION_NAMES.index(name)]:
             assert shown.max() == 0.0 and shown.min() >= -figures.HEATMAP_DYNAMIC_RANGE
+            lv = heatmap.log_values  # log f − max log f, clipped at the dynamic range
+            expected = np.clip(lv - lv.max(), -figures.HEATMAP_DYNAMIC_RANGE, 0.0)
+            np.testing.assert_allclose(shown, expected, rtol=0, atol=1e-9)
+            assert (shown == expected).mean() > 0.5  # equal to the last bit but at the floor
         else:  # an action no search chose (θ on the searched pairs): nothing to show
             assert np.isnan(shown).all()
     assert theta.active[ACTION_NAMES.index("B-F")]
@@ -131,8 +135,8 @@ def test_heatmaps_show_the_grid_of_each_action(experiment):
 
 
 def test_social_rule_has_one_green_bar_at_the_argmax(eye_contact):
-    _, axes = figures.figure_social_rule(eye_contact)
-    values = figures.social_rule_log_affordances(eye_contact)
+    values = social_rule_log_affordances(eye_contact)
+    _, axes = figures.figure_social_rule(values, eye_contact.action_names)
     green = to_rgba(figures.MAX_COLOUR)
     for key, attention in (("no_eye_contact", False), ("eye_contact", True)):
         ax = axes[key]
@@ -150,7 +154,7 @@ def test_social_rule_has_one_green_bar_at_the_argmax(eye_contact):
 
 def test_eye_contact_prior_keeps_arm_and_hand_actions_below_head_and_null_without_attention(eye_contact):
     """Without eye contact the prior's D0 labels only head rotations and B-N, so one of them is the maximum."""
-    values = figures.social_rule_log_affordances(eye_contact)
+    values = social_rule_log_affordances(eye_contact)
     assert ACTION_NAMES[int(np.argmax(values[False]))] in ("H-L", "H-R", "H-U", "H-D", "B-N")
 
 
@@ -158,14 +162,29 @@ def test_relative_heatmaps_mark_exactly_the_affordance_legal_cells(experiment):
     _, exp = experiment
     theta = exp.runs["pistam"].theta
     maps = affordance_heatmaps(theta)
-    _, axes = figures.figure_heatmaps(theta, relative=True)
+    _, axes = figures.figure_heatmaps(maps, relative=True)
     stack = np.stack([m.log_values for m in maps])
     for name, ax in axes.items():
         a = ACTION_NAMES.index(name)
         (image,) = ax.images
         shown = np.asarray(image.get_array())
-        np.testing.assert_array_equal(shown, figures.relative_log_map(maps, a))
+        np.testing.assert_array_equal(shown, heatmaps.relative_log_maps(maps, figures.RELATIVE_DYNAMIC_RANGE)[a])
         legal = stack[a] > stack.max(axis=0) - np.log(2.0)  # Eq. 2 with ε = 0, cell by cell
         np.testing.assert_array_equal(shown > -np.log(2.0), legal)
     best = np.argmax(stack, axis=0)
-    assert np.array_equal(figures.relative_log_map(maps, int(best[0, 0]))[0, 0], 0.0)
+    assert np.array_equal(heatmaps.relative_log_maps(maps)[int(best[0, 0]), 0, 0], 0.0)
+
+
+def test_write_figures_draws_given_maps_without_fitting_anything(experiment, tmp_path, monkeypatch):
+    config, exp = experiment
+    maps = heatmaps.paper_maps(exp.runs["pistam"].theta, config)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("write_figures fitted a model although it was given the maps")
+
+    monkeypatch.setattr(heatmaps, "fit_models", refuse)
+    written = figures.write_figures(tmp_path, tables=exp.tables, runs={}, config=config, ladder=exp.ladder, maps=maps)
+    for name in figures.FIGURES:  # the same pixels as the figures reproduce wrote from θ_N and config
+        np.testing.assert_array_equal(plt_image.imread(written[name]), plt_image.imread(exp.figures[name]))
+    with pytest.raises(ValueError, match="runs is empty"):
+        figures.write_figures(tmp_path, tables=exp.tables, runs={}, config=config)

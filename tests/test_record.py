@@ -14,9 +14,9 @@ from pistam.config import Config
 from pistam.env import ACTION_NAMES
 from pistam.events import Observer
 from pistam.experiment import reproduce
+from pistam.heatmaps import HEATMAP_CELL, HEATMAP_EXTENT, grid_centres
 from pistam.loop import run
 from pistam.record import RerunObserver, read_entities, recording_id
-from pistam.sta import HEATMAP_CELL, HEATMAP_EXTENT, grid_centres
 
 CONFIG = Config.quick()
 EVENTS = (
@@ -244,3 +244,43 @@ def test_scene_cameras_trials_and_results(entities):
     results = temporal(e["/results/reward"], "Scalars:scalars")
     assert results["iteration"] == list(range(CONFIG.iterations + 1))
     assert not any(k.startswith("/results/seconds") for k in e)  # no wall-clock data by default
+
+
+def test_record_model_logs_theta_s_heatmaps_and_leaves_the_env_alone(experiment, tmp_path):
+    from pistam.env import HandoverEnv
+    from pistam.heatmaps import affordance_heatmaps, log_window, reference_ball
+    from pistam.record import record_model
+
+    theta = experiment.runs["pistam"].theta
+    env = HandoverEnv()
+    env.reset(seed=4)
+    before = env.get_state()
+    path = record_model(tmp_path / "model.rrd", theta, env=env, config=CONFIG, iteration=2, heatmap_nats=30.0)
+    assert path == tmp_path / "model.rrd" and not (tmp_path / ".model.parts").exists()
+    assert np.array_equal(env.get_state().physics, before.physics)
+    e = read_entities(path)
+    ball = reference_ball()
+    for hm in affordance_heatmaps(theta):
+        name, window = ACTION_NAMES[hm.action], log_window(hm, 30.0)
+        meta = temporal(e[f"/heatmaps/{name}"], "log_f")
+        assert meta["iteration"] == [2]
+        np.testing.assert_array_equal(meta["log_f"][0], window.values.ravel())
+        assert meta["log_max"] == [[window.top]] and meta["log_floor"] == [[window.floor]]
+        grid = temporal(e[f"/world/heatmaps/{name}"], "GridMap:data")
+        assert bytes(grid["GridMap:data"][0][0]) == (window.normalised * 255).astype(np.uint8).tobytes()
+        translation = temporal(e[f"/world/heatmaps/{name}"], "GridMap:translation")["GridMap:translation"][0][0]
+        np.testing.assert_allclose(translation, [ball[0] + hm.extent[0], ball[1] + hm.extent[2], 0.002])
+
+
+def test_record_trial_is_the_trial_of_run_trial(tmp_path):
+    from pistam.env import HandoverEnv
+    from pistam.env.scripted import scripted_action
+    from pistam.evaluate import run_trial
+    from pistam.record import record_trial
+
+    trial = record_trial(tmp_path / "trial.rrd", HandoverEnv(), scripted_action, seed=1, steps=12, frames_trials=0)
+    plain = run_trial(HandoverEnv(), scripted_action, seed=1, steps=12)
+    np.testing.assert_array_equal(trial.states, plain.states)
+    np.testing.assert_array_equal(trial.rewards, plain.rewards)
+    outcome = temporal(read_entities(tmp_path / "trial.rrd")["/eval/iteration_0/trial_0/outcome"], "steps_taken")
+    assert outcome["steps_taken"] == [[trial.steps_taken]] and trial.steps_taken == 12

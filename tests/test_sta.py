@@ -1,4 +1,4 @@
-"""Behaviour of pistam.sta: Eq. 3 fit, vectorised densities, Eq. 2 legal sets, maps."""
+"""Behaviour of pistam.sta: Eq. 3 fit, vectorised densities, Eq. 2 legal sets."""
 
 import numpy as np
 import pytest
@@ -100,7 +100,7 @@ def test_log_affordances_match_sklearn(fitted, offset_std):
         expected = _sklearn_mixture(theta, a).score_samples(z) - jacobian
         np.testing.assert_allclose(log_f[:, a], expected, rtol=1e-8)
     assert np.all(log_f[:, 3] == -np.inf)
-    assert np.all(sta.affordances(theta, query)[:, 3] == 0)
+    assert np.all(np.exp(sta.log_affordances(theta, query))[:, 3] == 0)  # f_a = 0 for an inactive action
     np.testing.assert_array_equal(sta.log_affordances(theta, query[0]), log_f[0])
 
 
@@ -267,47 +267,6 @@ def test_legal_actions_on_theta_state():
     legal = sta.legal_actions(sta.log_affordances(theta, np.zeros(2)), epsilon=0.0, rng=np.random.default_rng(0))
     # f_1 / f_0 = exp(-0.125) > 1/2; action 2 is far away.
     np.testing.assert_array_equal(legal.mask, [True, True, False])
-
-
-# ----------------------------------------------------------------------------- maps
-
-
-def test_phi_properties():
-    rng = np.random.default_rng(0)
-    maps = rng.random((3, 4, 5)) * np.array([1.0, 10.0, 0.1])[:, None, None]
-    combined = sta.phi(maps)
-    assert combined.shape == (4, 5)
-    assert combined.max() == pytest.approx(1.0)
-    np.testing.assert_allclose(combined, (maps / maps.max(axis=(1, 2), keepdims=True)).max(axis=0))
-    np.testing.assert_allclose(sta.phi(maps[:1]), maps[0] / maps[0].max())
-    np.testing.assert_array_equal(sta.phi(np.zeros((2, 3))), np.zeros(3))
-    with pytest.raises(ValueError, match="non-negative"):
-        sta.phi(-maps)
-
-
-def test_heat_map_grid_and_peak():
-    names = ("base_x", "base_y", "head_yaw")
-    peak = (-0.325, 0.125)
-    theta = _hand_theta([[*peak, 0.0], [0.0, 0.0, 0.0]], 0.08, names=names)
-    make_states = sta.reference_states(np.array([9.0, 9.0, 0.0]), names)
-    heat = sta.affordance_grid(theta, 0, make_states)
-    assert heat.cell == 0.05
-    assert heat.values.shape == (16, 17)  # (0.8 / 0.05, 0.85 / 0.05)
-    np.testing.assert_allclose(np.diff(heat.x), 0.05)
-    np.testing.assert_allclose(np.diff(heat.y), 0.05)
-    assert heat.x[0] == pytest.approx(-0.725) and heat.y[-1] == pytest.approx(0.375)
-    iy, ix = np.unravel_index(np.argmax(heat.values), heat.values.shape)
-    assert (heat.x[ix], heat.y[iy]) == pytest.approx(peak)
-    np.testing.assert_allclose(heat.values, np.exp(heat.log_values))
-
-
-def test_heat_map_rejects_fractional_extent():
-    theta = _hand_theta([[0.0, 0.0]], 0.1)
-    make_states = sta.reference_states(np.zeros(2), theta.feature_names)
-    with pytest.raises(ValueError, match="whole number"):
-        sta.affordance_grid(theta, 0, make_states, extent=(-0.75, 0.12, -0.4, 0.4))
-    with pytest.raises(ValueError, match="not in feature_names"):
-        sta.reference_states(np.zeros(2), theta.feature_names, x_name="robot_x")
 
 
 # -- θ on the encoded handover state ------------------------------------------------------------------------
@@ -667,7 +626,7 @@ def test_log_affordances_checks_states_and_adds_the_bit_factors():
     gmm = mixture_log_density((continuous - handover.shift) / handover.scale, handover._prepared)
     bern = handover.bit_log_p[:, np.arange(3), bits].sum(-1).T
     np.testing.assert_allclose(sta.log_affordances(handover, x), gmm + bern, rtol=1e-12)
-    np.testing.assert_allclose(sta.affordances(handover, x[0]), np.exp(gmm[0] + bern[0]), rtol=1e-12)
+    np.testing.assert_allclose(sta.log_affordances(handover, x[0]), gmm[0] + bern[0], rtol=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -740,74 +699,3 @@ def test_all_legal_needs_one_action():
     np.testing.assert_array_equal(legal.log_f, [0.0])
     with pytest.raises(ValueError, match=r"n_actions must be >= 1, got 0"):
         sta.all_legal(0)
-
-
-@pytest.mark.parametrize(
-    "maps, match",
-    [
-        (np.ones(3), r"maps must have shape \(A, \.\.\.\) with A >= 1 and a map per action, got \(3,\)"),
-        (np.ones((0, 3)), r"got \(0, 3\)"),
-        (np.array([[1.0, np.nan]]), "^maps must be finite and non-negative"),
-        (np.array([[1.0, np.inf]]), "maps must be finite and non-negative"),
-    ],
-)
-def test_phi_rejects_bad_maps(maps, match):
-    with pytest.raises(ValueError, match=match):
-        sta.phi(maps)
-
-
-def test_phi_normalises_each_map_by_its_own_peak():
-    maps = np.array([[[1.0, 2.0], [0.0, 4.0]], [[3.0, 0.0], [0.0, 0.0]], [[0.0, 0.0], [0.0, 0.0]]])
-    np.testing.assert_array_equal(sta.phi(maps), [[1.0, 0.5], [0.0, 1.0]])
-
-
-def test_grid_centres_are_exact_and_the_extent_is_checked():
-    x, y = sta.grid_centres((0.0, 1.0, -1.0, 0.5), 0.25)
-    np.testing.assert_allclose(x, [0.125, 0.375, 0.625, 0.875], rtol=1e-15)
-    np.testing.assert_allclose(y, [-0.875, -0.625, -0.375, -0.125, 0.125, 0.375], rtol=1e-15)
-    x, _ = sta.grid_centres((0.0, 0.3 + 5e-7 * 0.1, 0.0, 0.1), 0.1)  # within 1e-6 of a whole number
-    assert len(x) == 3
-    with pytest.raises(ValueError, match=r"cell must be > 0 metres, got 0.0"):
-        sta.grid_centres((0, 1, 0, 1), 0.0)
-    with pytest.raises(ValueError, match=r"extent along x \[1.0, 0.0\] must be increasing"):
-        sta.grid_centres((1.0, 0.0, 0.0, 1.0), 0.5)
-    with pytest.raises(ValueError, match=r"extent along y \[0.0, 0.0\] must be increasing"):
-        sta.grid_centres((0.0, 1.0, 0.0, 0.0), 0.5)
-    with pytest.raises(ValueError, match=r"along y \[0.0, 1.2\] must be increasing and a whole number of 0.5 m cells"):
-        sta.grid_centres((0.0, 1.0, 0.0, 1.2), 0.5)
-
-
-def test_affordance_grids_put_row_i_at_y_i_and_column_j_at_x_j():
-    names = ("base_x", "base_y")
-    theta = _hand_theta([[0.1, -0.2], [-0.3, 0.2]], 0.2, names=names)
-    extent = (-0.5, 0.25, -0.25, 0.5)
-    grids = sta.affordance_grids(theta, sta.reference_states(np.zeros(2), names), extent=extent, cell=0.25)
-    assert [g.action for g in grids] == [0, 1]
-    for g in grids:
-        assert g.extent == extent and all(type(v) is float for v in g.extent) and g.cell == 0.25
-        assert g.values.shape == (3, 3)
-        for i, yy in enumerate(g.y):
-            for j, xx in enumerate(g.x):
-                assert g.log_values[i, j] == pytest.approx(sta.log_affordances(theta, [xx, yy])[g.action], rel=1e-12)
-        np.testing.assert_array_equal(g.values, np.exp(g.log_values))
-    one = sta.affordance_grid(theta, 1, sta.reference_states(np.zeros(2), names), extent=extent, cell=0.25)
-    np.testing.assert_array_equal(one.log_values, grids[1].log_values)
-    assert one.action == 1
-    for bad in (-1, 2):
-        with pytest.raises(ValueError, match=rf"action must be in \[0, 2\), got {bad}"):
-            sta.affordance_grid(theta, bad, sta.reference_states(np.zeros(2), names))
-    with pytest.raises(ValueError, match=r"make_states must return shape \(272, 2\), got \(272, 3\)"):
-        sta.affordance_grids(theta, lambda xy: np.zeros((len(xy), 3)))
-
-
-def test_reference_states_copies_the_reference_and_overwrites_the_named_columns():
-    names = ("a", "px", "b", "py")
-    make = sta.reference_states(np.array([1.0, 2.0, 3.0, 4.0]), names, x_name="px", y_name="py")
-    states = make(np.array([[0.5, -0.5], [7.0, 8.0]]))
-    np.testing.assert_array_equal(states, [[1.0, 0.5, 3.0, -0.5], [1.0, 7.0, 3.0, 8.0]])
-    default = sta.reference_states([0, 0, 0], ("base_y", "z", "base_x"))(np.array([[1.5, 2.5]]))
-    np.testing.assert_array_equal(default, [[2.5, 0.0, 1.5]])  # an int reference does not round the positions
-    with pytest.raises(ValueError, match=r"reference must have shape \(4,\) like feature_names, got \(3,\)"):
-        sta.reference_states(np.zeros(3), names)
-    with pytest.raises(ValueError, match=r"feature 'base_y' not in feature_names; pass x_name/y_name that exist"):
-        sta.reference_states(np.zeros(2), ("base_x", "q"))
