@@ -22,12 +22,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from pistam.config import Config
-from pistam.env import ACTIONS, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv, action_index
+from pistam.env import ACTIONS, FEATURE_NAMES, FEATURE_SCALE, AttentionProcess, HandoverEnv, Presentation, action_index
 from pistam.env.handover import GRASP_RADIUS
 from pistam.env.scripted import scripted_action
-from pistam.evaluate import run_trial
-from pistam.record import RerunObserver, show_inline
+from pistam.record import record_trial, show_inline
 from pistam.record_blueprint import layout
 
 RECORDINGS = Path("../recordings/notebooks")
@@ -100,8 +98,6 @@ plt.show()
 # shoulder lined up; with it, from 20–25 cm. Each step's `info` carries the reward's terms too.
 
 # %%
-from pistam.env import AttentionProcess, Presentation, action_index
-
 rows = []
 for reach in (0.10, 0.0):
     partner = HandoverEnv(attention=AttentionProcess(0.0, 1.0), presentation=Presentation(reach=reach))
@@ -132,10 +128,7 @@ pd.DataFrame(rows).round(3)
 
 # %%
 path = RECORDINGS / "01_handover_world.rrd"
-observer = RerunObserver(path)
-observer.run_started(algorithm="scripted", config=Config(seed=SEED), env=env)
-trial = run_trial(env, scripted_action, seed=SEED, steps=env.max_steps, observer=observer, algorithm="scripted")
-observer.run_done(algorithm="scripted")
+trial = record_trial(path, env, scripted_action, seed=SEED)
 print(f"success={trial.success} after {trial.steps_taken} steps; mean reward {trial.mean_reward:.3f}; {path}")
 plt.figure(figsize=(8, 2.5))
 plt.plot(trial.rewards)

@@ -23,32 +23,26 @@ import numpy as np
 import pandas as pd
 
 from pistam.config import Config
-from pistam.datasets import initial_dataset
-from pistam.env import ACTION_NAMES, FEATURE_NAMES, HandoverEnv, action_index
-from pistam.figures import clipped_log_map
-from pistam.heatmaps import affordance_heatmaps
-from pistam.record import RerunObserver, show_inline
+from pistam.datasets import config_dataset
+from pistam.env import ACTION_NAMES, HandoverEnv
+from pistam.figures import figure_heatmaps
+from pistam.heatmaps import affordance_heatmaps, phi
+from pistam.loop import fit_models
+from pistam.record import record_model, show_inline
 from pistam.record_blueprint import layout
-from pistam.sta import REASON_NAMES, fit_theta, legal_actions, log_affordances
+from pistam.sta import REASON_NAMES, legal_actions, log_affordances
 
-config = Config.quick() if FAST else Config()
+config = Config.quick(seed=SEED) if FAST else Config(seed=SEED)
 env = HandoverEnv()
 
 # %% [markdown]
 # ## D0 and θ0 (Eq. 3)
-# D0 is random state–action pairs from Δ (the robot 45–60 cm in front of the ball, then a short random walk).
+# D0 is random state–action pairs from Δ (the robot 45–60 cm in front of the ball, then a short random walk);
+# θ0 is fitted on it as Algorithm 1 fits it (`fit_models`, with π0 beside it).
 
 # %%
-d0 = initial_dataset(env, prior="random", per_action=config.d0_per_action, walk=config.d0_walk, seed=SEED)
-theta = fit_theta(
-    d0[list(FEATURE_NAMES)].to_numpy(),
-    d0["action"].to_numpy(),
-    action_names=ACTION_NAMES,
-    feature_names=FEATURE_NAMES,
-    k_max=config.k_max,
-    reg_covar=config.reg_covar,
-    seed=SEED,
-)
+d0 = config_dataset(config)
+policy, theta = fit_models(d0, config, 0)
 pd.DataFrame({"action": ACTION_NAMES, "samples": theta.n_samples, "components (BIC)": theta.n_components})
 
 # %% [markdown]
@@ -93,26 +87,28 @@ print(f"fraction of sub-threshold actions legalised: {np.mean(draws[:, below] ==
 
 # %%
 maps = affordance_heatmaps(theta, env=env)
-fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-for ax, name in zip(axes, ["B-F", "H-R", "H-U"], strict=True):
-    m = maps[action_index(name)]
-    im = ax.imshow(clipped_log_map(m), origin="lower", extent=m.extent, cmap="coolwarm")
-    ax.plot(0, 0, "o", color="red")
-    ax.set_title(f"{name}: {m.values.shape[0]}×{m.values.shape[1]} cells of {m.cell * 100:.0f} cm")
-    ax.set_xlabel("base x − ball x (m)")
-    ax.set_ylabel("base y − ball y (m)")
-    fig.colorbar(im, ax=ax)
+fig, _ = figure_heatmaps(maps)
+fig
+
+# %% [markdown]
+# φ combines the maps of all actions into one map A_E (Sec. III): each map divided by its own maximum, then the
+# largest over the actions — where some action of the handover is afforded.
+
+# %%
+combined = phi([m.values for m in maps])
+plt.figure(figsize=(4.5, 3.6))
+plt.imshow(combined, origin="lower", extent=maps[0].extent, cmap="viridis", vmin=0.0, vmax=1.0)
+plt.plot(0, 0, "o", color="red")
+plt.xlabel("base x − ball x (m)")
+plt.ylabel("base y − ball y (m)")
+plt.colorbar(label="φ(A_E^j)")
 plt.show()
 
 # %% [markdown]
 # The same heat-maps, for all 27 actions, go into a recording (on the floor of the 3D scene and as tensors).
 
 # %%
-path = Path("../recordings/notebooks/02_affordances.rrd")
-observer = RerunObserver(path)
-observer.run_started(algorithm="pistam", config=config, env=env)
-observer.model_fitted(algorithm="pistam", iteration=0, theta=theta, policy=None, dataset=d0, env=env)
-observer.run_done(algorithm="pistam")
+path = record_model(Path("../recordings/notebooks/02_affordances.rrd"), theta, env=env, config=config, policy=policy)
 
 # %% [markdown]
 # The recording: the B-F heat-map on the floor of the 3D scene, and the heat-maps as images (the paper's

@@ -21,14 +21,8 @@ import pandas as pd
 
 from pistam.config import Config
 from pistam.experiment import TABLES, reproduce
-from pistam.figures import (
-    eye_contact_theta,
-    figure_expanded,
-    figure_heatmaps,
-    figure_rewards,
-    figure_social_rule,
-    figure_time,
-)
+from pistam.figures import figure_expanded, figure_heatmaps, figure_rewards, figure_social_rule, figure_time
+from pistam.heatmaps import paper_maps
 from pistam.sta import Theta
 
 run = Path(RUN)
@@ -38,6 +32,7 @@ if FAST or not (run / "iterations.parquet").exists():
 config = Config.load(run / "config.json")
 tables = {name: pd.read_parquet(run / f"{name}.parquet") for name in TABLES}
 theta = Theta.load(run / "pistam" / f"iteration_{config.iterations:02d}" / "theta.npz")
+maps = paper_maps(theta, config)  # θ_N's heat-maps and the eye-contact θ0's affordances
 print(f"run: {run.resolve()}  (N = {config.iterations}, T = {config.rollin_steps}, {config.trials} trials)")
 
 # %% [markdown]
@@ -65,7 +60,7 @@ fig
 # ## (d) Heat-maps after the last iteration, 5 cm cells (paper Fig. heat-maps)
 
 # %%
-fig, _ = figure_heatmaps(theta)
+fig, _ = figure_heatmaps(maps.heatmaps)
 fig
 
 # %% [markdown]
@@ -74,12 +69,12 @@ fig
 # to do.
 
 # %%
-fig, _ = figure_heatmaps(theta, relative=True)
+fig, _ = figure_heatmaps(maps.heatmaps, relative=True)
 fig
 
 # %% [markdown]
 # ## (e) The eye-contact social rule (paper Fig. social rule)
 
 # %%
-fig, _ = figure_social_rule(eye_contact_theta(config))
+fig, _ = figure_social_rule(maps.social_rule, maps.action_names)
 fig

@@ -23,7 +23,8 @@ import pandas as pd
 from pistam.config import Config
 from pistam.datasets import NO_EYE_CONTACT_ACTIONS, config_dataset
 from pistam.env import ACTION_NAMES
-from pistam.figures import eye_contact_theta, figure_social_rule, social_rule_log_affordances
+from pistam.figures import figure_social_rule
+from pistam.heatmaps import eye_contact_theta, social_rule_log_affordances
 from pistam.loop import run
 from pistam.record import RerunObserver, show_inline
 from pistam.sta import legal_actions
@@ -48,14 +49,14 @@ pd.DataFrame(
 
 # %%
 theta = eye_contact_theta(config)
-fig, _ = figure_social_rule(theta)
+log_f = social_rule_log_affordances(theta)  # {attention: log f_a} at the reference robot, eye contact off / on
+fig, _ = figure_social_rule(log_f, theta.action_names)
 fig
 
 # %% [markdown]
 # ## What that does to the legal set (Eq. 2, ε = 0)
 
 # %%
-log_f = social_rule_log_affordances(theta)
 for name, attention in (("no eye contact", False), ("eye contact", True)):
     legal = legal_actions(log_f[attention], epsilon=0.0, rng=np.random.default_rng(SEED))
     allowed = set(NO_EYE_CONTACT_ACTIONS)
