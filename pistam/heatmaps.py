@@ -203,12 +203,14 @@ class LogWindow:
     """A map's log f within ``nats`` below its maximum: the normalisation of the heat-map images.
 
     ``top`` is max log f over the map (0.0 when the map is −inf everywhere, an inactive action), ``floor``
-    is ``top − nats``, ``values (ny, nx)`` is log f clipped to ``[floor, top]`` (−inf at the floor).
+    is ``top − nats``, ``values (ny, nx)`` is log f clipped to ``[floor, top]`` (−inf at the floor),
+    ``log_values (ny, nx)`` the map's log f.
     """
 
     top: float
     floor: float
     values: np.ndarray
+    log_values: np.ndarray
     nats: float
     finite: bool
     """False when the map is −inf everywhere (nothing to show)."""
@@ -220,10 +222,11 @@ class LogWindow:
 
     @property
     def relative(self) -> np.ndarray:
-        """``(ny, nx)`` log f − max log f in ``[−nats, 0]`` (NaN everywhere when the map is −inf everywhere)."""
+        """``(ny, nx)`` log f − max log f clipped to ``[−nats, 0]`` (NaN everywhere when the map is −inf
+        everywhere)."""
         if not self.finite:
-            return np.full(self.values.shape, np.nan)
-        return np.clip(self.values - self.top, -self.nats, 0.0)
+            return np.full(self.log_values.shape, np.nan)
+        return np.clip(self.log_values - self.top, -self.nats, 0.0)
 
 
 def log_window(heatmap: HeatMap, nats: float) -> LogWindow:
@@ -235,7 +238,7 @@ def log_window(heatmap: HeatMap, nats: float) -> LogWindow:
     top = float(lv.max()) if finite else 0.0
     floor = top - nats
     values = np.clip(np.where(np.isfinite(lv), lv, floor), floor, top)
-    return LogWindow(top, floor, values, float(nats), finite)
+    return LogWindow(top, floor, values, lv, float(nats), finite)
 
 
 def _cell_best(maps: Sequence[HeatMap]) -> tuple[np.ndarray, np.ndarray]:

@@ -126,8 +126,7 @@ def test_heatmaps_show_the_grid_of_each_action(experiment):
             assert shown.max() == 0.0 and shown.min() >= -figures.HEATMAP_DYNAMIC_RANGE
             lv = heatmap.log_values  # log f − max log f, clipped at the dynamic range
             expected = np.clip(lv - lv.max(), -figures.HEATMAP_DYNAMIC_RANGE, 0.0)
-            np.testing.assert_allclose(shown, expected, rtol=0, atol=1e-9)
-            assert (shown == expected).mean() > 0.5  # equal to the last bit but at the floor
+            np.testing.assert_array_equal(shown, expected)
         else:  # an action no search chose (θ on the searched pairs): nothing to show
             assert np.isnan(shown).all()
     assert theta.active[ACTION_NAMES.index("B-F")]
