@@ -140,8 +140,8 @@ def _reference_snapshot(attention: bool) -> HandoverSnapshot:
 def reference_snapshot(attention: bool = True) -> HandoverSnapshot:
     """The reference robot (``REFERENCE_START``, eye contact or not) as an env snapshot.
 
-    Captured once per process from a private env (the reset draws nothing that the options do not fix, and
-    nothing of the env's configuration enters it); each call returns a copy of it.
+    Captured once per process from a private env reset to it: the options fix every value the reset draws, and
+    nothing of an env's configuration enters a reset, so it is the same for every env. Each call returns a copy.
     """
     snapshot = _reference_snapshot(bool(attention))
     return replace(
