@@ -181,6 +181,12 @@ class Config:
     against 0.563 (steadier): it steadies the baseline at π-STAM's cost."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search."""
+    physics_timestep: float = 0.004
+    """MuJoCo's step (s) in the handover world; an action lasts ``physics_timestep × physics_substeps`` (0.1 s).
+    The earlier 2 ms × 50 is ``physics_timestep=0.002, physics_substeps=50``: the same behaviour for twice the
+    physics seconds per action (``pistam.env.handover.PHYSICS``)."""
+    physics_substeps: int = 25
+    """MuJoCo steps per action (``HandoverEnv(n_substeps=...)``)."""
     present_reach: float = 0.10
     """How far (m) the human brings the ball towards a near robot while looking at it (``Presentation``);
     0 is a partner who holds the ball still at 0.56 m, reachable only from a base 10–14 cm away."""
@@ -243,7 +249,13 @@ class Config:
         """The handover world this config describes (its step limit and the human's presentation)."""
         from pistam.env import HandoverEnv, Presentation
 
-        return HandoverEnv(max_steps=self.max_steps, presentation=Presentation(reach=self.present_reach), **kwargs)
+        settings = dict(
+            max_steps=self.max_steps,
+            presentation=Presentation(reach=self.present_reach),
+            timestep=self.physics_timestep,
+            n_substeps=self.physics_substeps,
+        )
+        return HandoverEnv(**{**settings, **kwargs})
 
     def replace(self, **changes: Any) -> Config:
         return dataclasses.replace(self, **changes)
@@ -300,6 +312,7 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
     "policy_k_max": (1, 50),
     "max_steps": (1, 100_000),
     "afforded_top": (0, 27),
+    "physics_substeps": (1, 1_000),
 }
 """Integer fields and their inclusive bounds. The upper bounds keep a run feasible on one machine (a k_max of
 10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""
@@ -315,6 +328,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
     "rollin_lateral": (0.0, 0.5),
+    "physics_timestep": (1e-4, 0.01),
 }
 """Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration`` may be None."""
 

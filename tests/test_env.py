@@ -6,6 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import pistam  # noqa: F401
+from pistam.config import Config
 from pistam.env import (
     ACTION_NAMES,
     FEATURE_INDEX,
@@ -19,7 +20,7 @@ from pistam.env import (
 )
 from pistam.env.actions import ACTION_LABELS
 from pistam.env.features import FEATURE_SCALE
-from pistam.env.handover import GRASP_RADIUS
+from pistam.env.handover import GRASP_RADIUS, PHYSICS
 from pistam.env.scripted import reach_action, scripted_action
 
 F = FEATURE_INDEX
@@ -421,7 +422,9 @@ def _joint_qpos(env, name):
 
 def test_a_fresh_env_has_the_documented_defaults():
     env = HandoverEnv()
-    assert (env.max_steps, env.n_substeps, env.render_size) == (100, 50, (240, 320))
+    assert (env.max_steps, env.render_size) == (100, (240, 320))
+    assert (env.model.opt.timestep, env.n_substeps) == (PHYSICS["timestep"], PHYSICS["n_substeps"])
+    assert env.model.opt.timestep * env.n_substeps == pytest.approx(0.1)  # one action lasts 0.1 s
     assert env.render_mode is None and env.render() is None
     assert env.action_labels == ACTION_LABELS
     assert np.array_equal(env.feature_scale, FEATURE_SCALE)
@@ -437,6 +440,9 @@ def test_a_fresh_env_has_the_documented_defaults():
         ({"render_mode": "human"}, "render_mode must be None or 'rgb_array'"),
         ({"max_steps": 0}, "max_steps and n_substeps must be >= 1"),
         ({"n_substeps": 0}, "max_steps and n_substeps must be >= 1"),
+        ({"timestep": 0.0}, "timestep must be a number of seconds"),
+        ({"timestep": 0.02}, "timestep must be a number of seconds"),
+        ({"timestep": "0.004"}, "timestep must be a number of seconds"),
         ({"reward_weights": 0.5}, "reward_weights must be a RewardWeights"),
     ],
 )
@@ -677,3 +683,28 @@ def test_features_with_base_at_refuses_bad_shapes(env):
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"xy must have shape \(m, 2\), got \(2, 3\)"):
         env.features_with_base_at(np.zeros((2, 3)))
+
+
+def test_the_config_s_physics_reaches_the_env_and_its_defaults_are_the_env_s():
+    config = Config()
+    assert (config.physics_timestep, config.physics_substeps) == (PHYSICS["timestep"], PHYSICS["n_substeps"])
+    env = config.replace(physics_timestep=0.004, physics_substeps=25).make_env()
+    assert (env.model.opt.timestep, env.n_substeps) == (0.004, 25)
+    env.close()
+    with pytest.raises(ValueError, match="physics_timestep"):
+        Config(physics_timestep=0.05)
+
+
+def test_the_scripted_handover_is_the_same_with_4_ms_steps():
+    """Physics per action at 4 ms × 25 instead of 2 ms × 50: the scripted controller's episodes end alike."""
+    ends = []
+    for timestep, substeps in ((0.002, 50), (0.004, 25)):
+        env = HandoverEnv(timestep=timestep, n_substeps=substeps)
+        obs, _ = env.reset(seed=3)
+        for _ in range(60):
+            obs, _, terminated, _, _ = env.step(scripted_action(obs))
+            if terminated:
+                break
+        ends.append((terminated, env.steps, np.round(obs[:3], 2).tolist()))
+        env.close()
+    assert ends[0][0] and ends[0] == ends[1]

@@ -1,10 +1,11 @@
 """``HandoverEnv``: a NAO-scale humanoid takes a red ball from a human (paper Sec. V), as a Gymnasium env.
 
 One step applies one of the 27 actions (``pistam.env.actions``) as new position targets and simulates
-``n_substeps`` physics steps of 2 ms (0.1 s by default). The human is not a statue: every step the hand
-holding the ball drifts (a bounded Ornstein-Uhlenbeck walk) and an attention process — a two-state Markov
-chain — decides whether the human looks at the robot (eye contact). The human lets go of the ball only while
-looking at the robot and only when a robot hand has closed around it; that completes the handover.
+``n_substeps`` physics steps of ``timestep`` seconds (``PHYSICS``: 0.1 s by default). The human is not a
+statue: every step the hand holding the ball drifts (a bounded Ornstein-Uhlenbeck walk) and an attention
+process — a two-state Markov chain — decides whether the human looks at the robot (eye contact). The human
+lets go of the ball only while looking at the robot and only when a robot hand has closed around it; that
+completes the handover.
 
 ``get_state()``/``set_state()`` save and restore the complete simulation (MuJoCo's full integration state,
 the env's random generator, attention, drift and step counter), so that a restored state followed by the
@@ -46,6 +47,13 @@ __all__ = [  # the world's names, importable from here as before they had module
 ]
 
 SCENE_XML = Path(__file__).parent / "assets" / "scene.xml"
+PHYSICS = {"timestep": 0.004, "n_substeps": 25}
+"""The default physics of one action: ``n_substeps`` MuJoCo steps of ``timestep`` seconds (0.1 s). The
+earlier 2 ms × 50 (``HandoverEnv(timestep=0.002, n_substeps=50)``) costs twice the physics seconds per action
+for the same behaviour: every world test passes with both, and the scripted controller's trials are step for
+step the same (``benchmarks/bench_physics.py``)."""
+TIMESTEP_RANGE = (1e-4, 0.01)
+"""Accepted ``timestep`` values (s): the implicit integrator of the scene is stable up to 10 ms."""
 BALL_HOME = np.array([0.0, 0.0, 0.56])
 """Nominal ball position (world, m): above the robot's cameras, held out by the kneeling human."""
 ARM_HOME = {
@@ -84,7 +92,8 @@ class HandoverEnv(gym.Env):
         *,
         render_mode: str | None = None,
         max_steps: int = 100,
-        n_substeps: int = 50,
+        n_substeps: int = PHYSICS["n_substeps"],
+        timestep: float = PHYSICS["timestep"],
         attention: AttentionProcess | None = None,
         drift_scale: float = 0.003,
         presentation: Presentation | None = None,
@@ -95,6 +104,8 @@ class HandoverEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if max_steps < 1 or n_substeps < 1:
             raise ValueError(f"max_steps and n_substeps must be >= 1, got {max_steps}, {n_substeps}")
+        if not (isinstance(timestep, int | float) and TIMESTEP_RANGE[0] <= timestep <= TIMESTEP_RANGE[1]):
+            raise ValueError(f"timestep must be a number of seconds in {list(TIMESTEP_RANGE)}, got {timestep!r}")
         if presentation is not None and not isinstance(presentation, Presentation):
             raise ValueError(f"presentation must be a Presentation, got {presentation!r}")
         if reward_weights is not None and not isinstance(reward_weights, RewardWeights):
@@ -109,6 +120,7 @@ class HandoverEnv(gym.Env):
         self.render_size = render_size
 
         self.model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
+        self.model.opt.timestep = float(timestep)
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)  # kinematics for IK and heat-maps, never stepped
         self._reader = FeatureReader(self.model)

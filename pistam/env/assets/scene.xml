@@ -12,7 +12,7 @@
   <include file="robot.xml"/>
 
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <option timestep="0.004" integrator="implicitfast"/>
   <statistic center="-0.2 0 0.4" extent="1.0"/>
 
   <visual>
