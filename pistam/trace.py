@@ -1,7 +1,8 @@
 """What one UCT search returns: D_new, its statistics, and (on request) a trace of every step.
 
 The trace is what a recording shows: every node with its legal-action mask, every expansion with why its
-action was legal, every rollout path, and each level's values, counts and chosen action a*_h.
+action was legal, every rollout path, and each level's values, counts and chosen action a*_h. All of it is
+read from the level's ``pistam.tree.Tree`` after the search (``level_trace``, ``search_result``).
 """
 
 from __future__ import annotations
@@ -11,8 +12,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pistam.legal import REASON_AFFORDANCE, REASON_ALL, REASON_RANDOM
+
 if TYPE_CHECKING:
-    from pistam.uct import LegalSetLike
+    from pistam.legal import LegalSetLike
+    from pistam.tree import Tree
 
 
 @dataclass(frozen=True)
@@ -131,3 +135,74 @@ class SearchResult:
     def n_expanded(self) -> int:
         """All expansion steps."""
         return self.expanded_affordance + self.expanded_random + self.expanded_all
+
+
+@dataclass(frozen=True, eq=False)
+class Level:
+    """One level h of a search: its grown ``tree``, the chosen a*_h, its ``value`` V(T(s, a*_h)), and the real
+    step's s_{t+h} (``next_features`` (D,), ``next_done``)."""
+
+    level: int
+    tree: Tree
+    chosen: int
+    value: float
+    next_features: np.ndarray
+    next_done: bool
+
+
+def level_trace(level: Level, value: str = "average") -> LevelTrace:
+    """The LevelTrace of one level, read from its tree (``value``: the V of Eq. 1, "average" or "best")."""
+    tree = level.tree
+    exp, steps = tree.expansions, tree.rollouts
+    nodes = tuple(
+        NodeRecord(j, int(tree.depth[j]), tree.features[j].copy(), tree.legal[j]) for j in range(len(tree.depth))
+    )
+    expansions, rollouts = [], []
+    for k in range(len(exp.action)):
+        parent, action, child = int(exp.parent[k]), int(exp.action[k]), int(exp.child[k])
+        reason, depth = int(tree.legal[parent].reason[action]), int(tree.depth[parent]) + 1
+        x, reward = exp.features[k], float(exp.reward[k])
+        expansions.append(Expansion(child, parent, action, reason, depth, x.copy(), reward, bool(exp.done[k]),
+                                    bool(exp.transposed[k])))  # fmt: skip
+        mine = steps.expansion == k
+        final = float(steps.reward[mine][-1]) if mine.any() else reward
+        features = np.concatenate([x[None, :], steps.features[mine]])
+        rollouts.append(Rollout(child, features, steps.action[mine], steps.mask[mine], final))
+    return LevelTrace(
+        level=level.level,
+        depth_limit=tree.depth_limit,
+        root_features=tree.features[0].copy(),
+        root_legal=tree.legal[0],
+        nodes=nodes,
+        expansions=tuple(expansions),
+        rollouts=tuple(rollouts),
+        root_values=tree.root_values(value),
+        root_counts=tree.n[0].copy(),
+        chosen_action=level.chosen,
+        next_features=level.next_features.copy(),
+        next_done=level.next_done,
+    )
+
+
+def search_result(levels: list[Level], *, seconds: float, value: str, trace: bool) -> SearchResult:
+    """The SearchResult of a search's levels: D_new, the statistics summed over the trees, the traces when
+    ``trace``. ``legal_calls`` counts each level root's set too."""
+    trees = [lvl.tree for lvl in levels]
+    reasons = np.concatenate(
+        [t.reason[t.expansions.parent, t.expansions.action] for t in trees] + [np.zeros(0, dtype=np.int8)]
+    )
+    return SearchResult(
+        states=np.stack([t.features[0] for t in trees]),
+        actions=np.asarray([lvl.chosen for lvl in levels], dtype=np.int64),
+        values=np.asarray([lvl.value for lvl in levels], dtype=np.float64),
+        expanded_affordance=int(np.count_nonzero(reasons == REASON_AFFORDANCE)),
+        expanded_random=int(np.count_nonzero(reasons == REASON_RANDOM)),
+        expanded_all=int(np.count_nonzero(reasons == REASON_ALL)),
+        rollout_steps=sum(len(t.rollouts.action) for t in trees),
+        simulations=sum(t.simulations for t in trees),
+        legal_calls=sum(t.legal_calls + 1 for t in trees),
+        seconds=seconds,
+        n_levels=len(levels),
+        done=levels[-1].next_done,
+        trace=tuple(level_trace(lvl, value) for lvl in levels) if trace else (),
+    )

@@ -27,6 +27,9 @@ Details the paper leaves open, chosen here:
   then Eq. 1 among legal children; ties uniformly at random. Every random choice
   uses the ``rng`` passed in; ``legal_fn`` draws its ε randomness from its own.
 - At the end the simulator is restored to s_t, so the caller continues its roll-in.
+
+Each level's tree is grown by ``pistam.tree.grow`` and its a*_h chosen by ``pistam.tree.choose``; ``search``
+is the receding-horizon driver over the H levels, and the traces are read from the trees afterwards.
 """
 
 from __future__ import annotations
@@ -34,35 +37,30 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
+from pistam.legal import REASON_NAMES, LegalSetLike
+from pistam.seeds import search_rng
 from pistam.similarity import validate_rho, validate_scale
-from pistam.trace import Expansion, LevelTrace, NodeRecord, Rollout, SearchResult
+from pistam.trace import Level, SearchResult, search_result
+from pistam.tree import BACKUPS, VALUES, Tree, checked_legal, choose, grow
 
-#: Why an action is legal: index = ``LegalSetLike.reason`` code.
-REASON_NAMES = ("none", "affordance", "random", "all")
-BACKUPS = ("final", "mean")
-VALUES = ("average", "best")
-_REASON_AFFORDANCE, _REASON_RANDOM, _REASON_ALL = 1, 2, 3
-
-
-class LegalSetLike(Protocol):
-    """The legal actions at one state (Eq. 2 with ε), as returned by ``legal_fn``.
-
-    Attributes:
-        mask: (A,) bool, True where the action is legal.
-        reason: (A,) int8, REASON_NAMES code; non-zero wherever ``mask`` is True.
-        log_f: (A,) log affordance likelihoods (anything for the all-legal baseline).
-        log_threshold: log λ = log(½ f_max) (Eq. 2).
-    """
-
-    mask: np.ndarray
-    reason: np.ndarray
-    log_f: np.ndarray
-    log_threshold: float
+__all__ = [
+    "BACKUPS",
+    "REASON_NAMES",
+    "VALUES",
+    "LegalFn",
+    "LegalSetLike",
+    "SearchResult",
+    "Simulator",
+    "Tree",
+    "choose",
+    "grow",
+    "search",
+    "search_rng",
+]
 
 
 class Simulator(Protocol):
@@ -90,275 +88,25 @@ class Simulator(Protocol):
 LegalFn = Callable[[np.ndarray], LegalSetLike]
 
 
-def search_rng(seed: int, iteration: int, t: int) -> np.random.Generator:
-    """The Generator for the search at roll-in step ``t`` of ``iteration``.
-
-    Built from ``SeedSequence([seed, iteration, t])``, so each search's randomness
-    depends only on its own coordinates: the searches of an iteration can run in any
-    order (or in parallel) and give the same D_new.
-    """
-    for name, v in (("seed", seed), ("iteration", iteration), ("t", t)):
-        if int(v) != v or v < 0:
-            raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, iteration, t])))
-
-
-@dataclass(slots=True, eq=False)
-class _Node:
-    """A tree node: its first arrival's snapshot, reward, done, legal set; edge stats."""
-
-    snap: object
-    depth: int
-    reward: float
-    done: bool
-    legal: LegalSetLike | None
-    n: np.ndarray  # (A,) n(s, a)
-    w: np.ndarray  # (A,) summed final rewards; V(T(s, a)) = w / n
-    best: np.ndarray  # (A,) the best value sample of the edge (for value="best")
-    legal_idx: np.ndarray  # legal action indices, ascending
-    unexpanded: list[int]
-    children: dict[int, int] = field(default_factory=dict)
-
-
-def _new_node(snap, depth, reward, done, legal, n_actions):
-    idx = np.zeros(0, dtype=np.int64) if legal is None else np.flatnonzero(legal.mask)
-    zeros = np.zeros(n_actions)
-    return _Node(
-        snap, depth, reward, done, legal, zeros.astype(np.int64), zeros, np.full(n_actions, -np.inf), idx, idx.tolist()
-    )
-
-
-class _DepthIndex:
-    """Features of the nodes at one depth, for ρ look-ups of transpositions."""
-
-    __slots__ = ("buf", "ids", "size")
-
-    def __init__(self, n_features):
-        self.buf = np.empty((8, n_features), dtype=np.float64)
-        self.ids: list[int] = []
-        self.size = 0
-
-    def find(self, x, scale, rho):
-        if self.size == 0:
-            return -1
-        near = np.max(np.abs(self.buf[: self.size] - x) / scale, axis=1) < rho
-        hit = near.argmax()
-        return self.ids[hit] if near[hit] else -1
-
-    def add(self, node_id, x):
-        if self.size == self.buf.shape[0]:
-            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
-        self.buf[self.size] = x
-        self.ids.append(node_id)
-        self.size += 1
-
-
-def _pick(rng, options):
-    """Uniform choice from a non-empty sequence of ints (no draw when only one)."""
-    k = len(options)
-    return int(options[0] if k == 1 else options[rng.integers(k)])
-
-
-def _ucb_choice(n, w, legal_idx, c, rng, best=None):
-    """Eq. 1 over ``legal_idx`` (all with n > 0): argmax V + C·sqrt(log Σn / n), random ties.
-
-    V is the mean sample ``w / n`` (UCT), or the edge's best sample when ``best`` is given."""
-    nl = n[legal_idx]
-    score = w[legal_idx] / nl if best is None else best[legal_idx]
-    if c:
-        score = score + c * np.sqrt(math.log(nl.sum()) / nl)
-    return _pick(rng, legal_idx[score == score.max()])
-
-
-@dataclass(slots=True)
-class _Counters:
-    """Search statistics shared by the levels; ``by_reason`` indexed by reason code."""
-
-    by_reason: list[int] = field(default_factory=lambda: [0, 0, 0, 0])
-    rollout_steps: int = 0
-    simulations: int = 0
-    legal_calls: int = 0
-
-
-@dataclass(eq=False)
-class _Level:
-    """The tree of one level h: root s_{t+h−1}, lookahead ``depth_limit`` = H − h + 1."""
-
-    sim: Simulator
-    legal_fn: LegalFn
-    rng: np.random.Generator
-    scale: np.ndarray
-    rho: float
-    depth_limit: int
-    counters: _Counters
-    record: bool
-    rollout_fn: Callable[[np.ndarray], int] | None = None
-    backup_rule: str = "final"
-    value_rule: str = "average"
-    nodes: list[_Node] = field(default_factory=list)
-    index: list[_DepthIndex] = field(default_factory=list)
-    rec_nodes: list[NodeRecord] = field(default_factory=list)
-    rec_exp: list[Expansion] = field(default_factory=list)
-    rec_roll: list[Rollout] = field(default_factory=list)
-
-    def __post_init__(self):
-        self.n_actions = int(self.sim.n_actions)
-
-    def legal_at(self, x):
-        self.counters.legal_calls += 1
-        legal = self.legal_fn(x)
-        if legal.mask.shape != (self.n_actions,) or legal.mask.dtype != np.bool_:
-            raise ValueError(
-                f"legal_fn must return a mask of shape ({self.n_actions},) bool, got "
-                f"{legal.mask.shape} {legal.mask.dtype}; one entry per simulator action"
-            )
-        return legal
-
-    def add_root(self, snap, x, reward, legal):
-        self.index = [_DepthIndex(x.shape[0]) for _ in range(self.depth_limit + 1)]
-        self.nodes.append(_new_node(snap, 0, reward, False, legal, self.n_actions))
-        self.index[0].add(0, x)
-        if self.record:
-            self.rec_nodes.append(NodeRecord(0, 0, x.copy(), legal))
-
-    def expand(self, parent_id, a):
-        """Step legal ``a`` from the restored parent: (child id, x, reward, done, transposed)."""
-        parent = self.nodes[parent_id]
-        reason = int(parent.legal.reason[a])
-        if reason not in (_REASON_AFFORDANCE, _REASON_RANDOM, _REASON_ALL):
-            raise ValueError(
-                f"legal_fn marked action {a} legal with reason {reason}; legal actions "
-                "need reason 1 (affordance), 2 (random) or 3 (all)"
-            )
-        self.counters.by_reason[reason] += 1
-        x, rew, dn = self.sim.step(a)
-        x = np.asarray(x, dtype=np.float64)
-        rew, dn = float(rew), bool(dn)
-        depth = parent.depth + 1
-        child = self.index[depth].find(x, self.scale, self.rho)
-        transposed = child >= 0
-        if not transposed:
-            child = len(self.nodes)
-            leaf = dn or depth == self.depth_limit
-            legal = None if leaf else self.legal_at(x)
-            snap = self.sim.get_state()
-            self.nodes.append(_new_node(snap, depth, rew, dn, legal, self.n_actions))
-            self.index[depth].add(child, x)
-            if self.record:
-                self.rec_nodes.append(NodeRecord(child, depth, x.copy(), legal))
-        parent.children[a] = child
-        parent.unexpanded.remove(a)
-        if self.record:
-            e = Expansion(child, parent_id, a, reason, depth, x.copy(), rew, dn, transposed)
-            self.rec_exp.append(e)
-        return child, x, rew, dn, transposed
-
-    def rollout(self, node_id, x, rew, dn, transposed):
-        """Actions from the simulator's state to the depth limit; returns the reward of every step.
-
-        Uniformly random legal actions (the paper's rollout), or ``rollout_fn(x)`` at each state when
-        given (e.g. the null action, or the previous policy; no legal sets are asked for then). For
-        random rollouts the first step uses the node's own legal set when the simulator is exactly at
-        that node (a new node); otherwise ``legal_fn`` is asked.
-        """
-        record = self.record
-        rewards: list[float] = []
-        path_x, path_a, path_m = ([x.copy()] if record else None), [], []
-        depth = self.nodes[node_id].depth
-        legal = None if transposed else self.nodes[node_id].legal
-        while not dn and depth < self.depth_limit:
-            if self.rollout_fn is not None:
-                a, mask = int(self.rollout_fn(x)), None
-            else:
-                if legal is None:
-                    legal = self.legal_at(x)
-                idx = np.flatnonzero(legal.mask)
-                if idx.size == 0:
-                    break
-                a, mask = _pick(self.rng, idx), legal.mask
-            x, rew, dn = self.sim.step(a)
-            rew, dn = float(rew), bool(dn)
-            rewards.append(rew)
-            self.counters.rollout_steps += 1
-            depth += 1
-            if record:
-                path_x.append(np.array(x, dtype=np.float64))
-                path_a.append(a)
-                path_m.append(np.ones(self.n_actions, dtype=bool) if mask is None else mask.copy())
-            legal = None
-        if record:
-            masks = np.asarray(path_m, dtype=bool).reshape(len(path_a), self.n_actions)
-            actions = np.asarray(path_a, dtype=np.int64)
-            self.rec_roll.append(Rollout(node_id, np.stack(path_x), actions, masks, rew))
-        return rewards
-
-    def backup(self, path, rewards, root_reward):
-        """Back up one simulation: every traversed (node, action) pair gets its value sample; V = mean.
-
-        ``rewards`` are the rewards of the simulation's steps (``path`` entry j was taken at depth j).
-        ``backup == "final"``: every pair gets the final reward of the simulation (the paper). ``"mean"``:
-        the pair at depth j gets the mean reward of the steps after it, up to the depth limit, a simulation
-        that ended early (a completed handover) holding its last reward; earlier gains then count for more,
-        so the best window's first action is the one that gains first.
-        """
-        final = rewards[-1] if rewards else root_reward
-        if self.backup_rule == "mean" and path:
-            tail = np.asarray(rewards + [final] * (self.depth_limit - len(rewards)))
-            samples = np.cumsum(tail[::-1])[::-1] / np.arange(len(tail), 0, -1)
-        for j, (node_id, a) in enumerate(path):
-            node = self.nodes[node_id]
-            node.n[a] += 1
-            sample = samples[j] if self.backup_rule == "mean" else final
-            node.w[a] += sample
-            if sample > node.best[a]:
-                node.best[a] = sample
-        self.counters.simulations += 1
-
-    def simulate(self, c):
-        """One UCT simulation: descend with Eq. 1, expand one edge, roll out, back up."""
-        node_id, path, rewards = 0, [], []
-        while True:
-            node = self.nodes[node_id]
-            if node.done or node.depth == self.depth_limit or node.legal is None:
-                break
-            if node.unexpanded:
-                a = _pick(self.rng, node.unexpanded)
-                self.sim.set_state(node.snap)
-                path.append((node_id, a))
-                child, x, rew, dn, tr = self.expand(node_id, a)
-                rewards.append(rew)
-                rewards += self.rollout(child, x, rew, dn, tr)
-                break
-            if node.legal_idx.size == 0:
-                break
-            a = _ucb_choice(
-                node.n, node.w, node.legal_idx, c, self.rng, node.best if self.value_rule == "best" else None
-            )
-            path.append((node_id, a))
-            node_id = node.children[a]
-            rewards.append(self.nodes[node_id].reward)
-        self.backup(path, rewards, self.nodes[0].reward)
-
-    def trace(self, level, root_x, root_idx, best, next_x, done):
-        """This level's LevelTrace, after its search and real step."""
-        root = self.nodes[0]
-        values = np.full(self.n_actions, np.nan)
-        v = root.w[root_idx] / root.n[root_idx] if self.value_rule == "average" else root.best[root_idx]
-        values[root_idx] = v
-        return LevelTrace(
-            level=level,
-            depth_limit=self.depth_limit,
-            root_features=root_x.copy(),
-            root_legal=root.legal,
-            nodes=tuple(self.rec_nodes),
-            expansions=tuple(self.rec_exp),
-            rollouts=tuple(self.rec_roll),
-            root_values=values,
-            root_counts=root.n.copy(),
-            chosen_action=best,
-            next_features=next_x.copy(),
-            next_done=done,
-        )
+def _checked(horizon, simulations_per_legal, exploration, final_exploration, backup, value, tolerance):
+    """The settings of ``search``, refused with a message naming the bad one; returns (C, C of the final choice)."""
+    if int(horizon) != horizon or horizon < 1:
+        raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
+    if int(simulations_per_legal) != simulations_per_legal or simulations_per_legal < 0:
+        raise ValueError(f"simulations_per_legal must be an integer >= 0, got {simulations_per_legal!r}")
+    c = float(exploration)
+    if not (math.isfinite(c) and c >= 0):
+        raise ValueError(f"exploration must be finite and >= 0, got {exploration!r}")
+    if backup not in BACKUPS:
+        raise ValueError(f"backup must be one of {BACKUPS}, got {backup!r}")
+    if value not in VALUES:
+        raise ValueError(f"value must be one of {VALUES}, got {value!r}")
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be finite and >= 0, got {tolerance!r}")
+    c_final = c if final_exploration is None else float(final_exploration)
+    if not (math.isfinite(c_final) and c_final >= 0):
+        raise ValueError(f"final_exploration must be finite and >= 0, got {final_exploration!r}")
+    return c, c_final
 
 
 def search(
@@ -399,7 +147,7 @@ def search(
         rollout: the rollout policy, features (D,) → action; None → uniformly random
             legal actions (the paper's UCT).
         backup: "final" — V is the mean final reward of the simulations (the paper); "mean" — the mean
-            reward along each simulation after the edge (``_Level.backup``).
+            reward along each simulation after the edge (``pistam.tree._Growth.backup``).
         value: the V of Eq. 1: "average" — the mean of an edge's samples (UCT); "best" — its best sample,
             the value of the best window found through it (exact for a deterministic simulator); with
             ``final_exploration == 0`` a*_h is then the first of exactly tied actions (the same state gets
@@ -412,79 +160,34 @@ def search(
     Returns:
         SearchResult with D_new = (states (h, D), actions (h,)), h ≤ H.
     """
-    if int(horizon) != horizon or horizon < 1:
-        raise ValueError(f"horizon must be an integer >= 1, got {horizon!r}")
-    if int(simulations_per_legal) != simulations_per_legal or simulations_per_legal < 0:
-        raise ValueError(f"simulations_per_legal must be an integer >= 0, got {simulations_per_legal!r}")
-    c = float(exploration)
-    if not (math.isfinite(c) and c >= 0):
-        raise ValueError(f"exploration must be finite and >= 0, got {exploration!r}")
-    if backup not in BACKUPS:
-        raise ValueError(f"backup must be one of {BACKUPS}, got {backup!r}")
-    if value not in VALUES:
-        raise ValueError(f"value must be one of {VALUES}, got {value!r}")
-    if not (math.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be finite and >= 0, got {tolerance!r}")
-    c_final = c if final_exploration is None else float(final_exploration)
-    if not (math.isfinite(c_final) and c_final >= 0):
-        raise ValueError(f"final_exploration must be finite and >= 0, got {final_exploration!r}")
+    c, c_final = _checked(horizon, simulations_per_legal, exploration, final_exploration, backup, value, tolerance)
     start = time.perf_counter()
     origin = sim.get_state()
-    root_x = np.array(sim.features(), dtype=np.float64)
-    if root_x.ndim != 1:
-        raise ValueError(f"sim.features() must have shape (D,), got {root_x.shape}")
-    s, r = validate_scale(scale, root_x.shape[0]), validate_rho(rho)
-    counters = _Counters()
-    states, actions, values, traces = [], [], [], []
-    root_snap, root_reward, done = origin, 0.0, False
-    for level in range(1, int(horizon) + 1):
-        tree = _Level(
-            sim, legal_fn, rng, s, r, int(horizon) - level + 1, counters, record_trace, rollout, backup, value
-        )
-        root_legal = tree.legal_at(root_x)
-        root_idx = np.flatnonzero(root_legal.mask)
-        if root_idx.size == 0:
+    x = np.array(sim.features(), dtype=np.float64)
+    if x.ndim != 1:
+        raise ValueError(f"sim.features() must have shape (D,), got {x.shape}")
+    grown = dict(scale=validate_scale(scale, x.shape[0]), rho=validate_rho(rho), rollout=rollout, backup=backup)
+    levels, snapshot, reward, horizon = [], origin, 0.0, int(horizon)
+    for h in range(1, horizon + 1):
+        legal = checked_legal(legal_fn, x, int(sim.n_actions))
+        n_legal = int(np.count_nonzero(legal.mask))
+        if n_legal == 0:
             raise ValueError(
-                f"legal_fn marked no action legal at the level-{level} root; the STA "
+                f"legal_fn marked no action legal at the level-{h} root; the STA "
                 "must keep at least the most afforded action legal (Eq. 2)"
             )
-        tree.add_root(root_snap, root_x, root_reward, root_legal)
-        # The first n_legal simulations expand each legal root action once (unexpanded
-        # actions come first), then the UCT budget of simulations_per_legal × n_legal.
-        for _ in range((1 + int(simulations_per_legal)) * root_idx.size):
-            tree.simulate(c)
-        root = tree.nodes[0]
-        if value == "best" and c_final == 0:  # the best window found; exact ties go to the first action
-            best = int(root_idx[np.argmax(root.best[root_idx])])
-            if prefer is not None and tolerance > 0:  # near-ties go to the preferred action
-                near = root_idx[root.best[root_idx] >= root.best[best] - tolerance]
-                best = int(near[np.argmax(np.asarray(prefer(root_x))[near])])
-        else:
-            best = _ucb_choice(root.n, root.w, root_idx, c_final, rng, root.best if value == "best" else None)  # Eq. 1
-        sim.set_state(root_snap)
-        next_x, next_r, done = sim.step(best)
+        # The first n_legal simulations expand each legal root action once (unexpanded actions come first),
+        # then the UCT budget of simulations_per_legal × n_legal.
+        simulations = (1 + int(simulations_per_legal)) * n_legal
+        tree = grow(sim, legal_fn, rng, root=(snapshot, x, reward, legal), depth_limit=horizon - h + 1,
+                    simulations=simulations, exploration=c, value=value, **grown)  # fmt: skip
+        a = choose(tree, c_final, rng, value=value, prefer=prefer, tolerance=tolerance)  # Eq. 1
+        sim.set_state(snapshot)
+        next_x, next_reward, done = sim.step(a)
         next_x, done = np.array(next_x, dtype=np.float64), bool(done)
-        states.append(root_x)
-        actions.append(best)
-        values.append(root.w[best] / root.n[best] if value == "average" else root.best[best])
-        if record_trace:
-            traces.append(tree.trace(level, root_x, root_idx, best, next_x, done))
-        if done or level == horizon:
+        levels.append(Level(h, tree, a, tree.root_values(value)[a], next_x, done))
+        if done or h == horizon:
             break
-        root_x, root_reward, root_snap = next_x, float(next_r), sim.get_state()
+        x, reward, snapshot = next_x, float(next_reward), sim.get_state()
     sim.set_state(origin)
-    return SearchResult(
-        states=np.stack(states),
-        actions=np.asarray(actions, dtype=np.int64),
-        values=np.asarray(values, dtype=np.float64),
-        expanded_affordance=counters.by_reason[_REASON_AFFORDANCE],
-        expanded_random=counters.by_reason[_REASON_RANDOM],
-        expanded_all=counters.by_reason[_REASON_ALL],
-        rollout_steps=counters.rollout_steps,
-        simulations=counters.simulations,
-        legal_calls=counters.legal_calls,
-        seconds=time.perf_counter() - start,
-        n_levels=len(actions),
-        done=done,
-        trace=tuple(traces),
-    )
+    return search_result(levels, seconds=time.perf_counter() - start, value=value, trace=record_trace)
