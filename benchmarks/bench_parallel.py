@@ -16,7 +16,8 @@ import numpy as np
 
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import SearchTask, _search_chunk, fit_models, search_all, walk_starts
+from pistam.loop import fit_models
+from pistam.searches import SearchTask, _search_chunk, search_all, walk_starts
 from pistam.parallel import engine
 
 

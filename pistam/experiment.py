@@ -2,20 +2,154 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import shutil
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import numpy as np
 import pandas as pd
 
 from pistam import artifacts
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.events import Observer
-from pistam.loop import RunResult, RunStopped, run
 from pistam.parallel import check_dask, check_workers, engine
 from pistam.runfolder import open_run, remove_temporaries
 
+if TYPE_CHECKING:
+    from pistam.loop import Iteration
+    from pistam.sta import Theta
+    from pistam.uct import SearchResult
+
 TABLES = ("trials", "searches", "iterations")
+
+SEARCH_STATISTICS = {
+    "expanded_affordance": "expanded_affordance",
+    "expanded_random": "expanded_random",
+    "expanded_all": "expanded_all",
+    "expanded": "n_expanded",
+    "rollout_steps": "rollout_steps",
+    "simulations": "simulations",
+    "levels": "n_levels",
+    "seconds": "seconds",
+}
+"""The searches table's statistics columns and the ``SearchResult`` attribute each is read from."""
+SEARCH_COLUMNS = ["algorithm", "iteration", "t", *SEARCH_STATISTICS]
+
+WALL_CLOCK_COLUMNS = ("seconds", "rollin_search_seconds", "fit_seconds", "iteration_seconds", "eval_seconds")
+"""The columns of the search and iteration tables that hold wall-clock seconds: every other column is the same
+for the same seed, whatever the number of workers and whether the run was resumed."""
+
+REASONS = ("affordance", "random", "all")
+
+
+def search_row(algorithm: str, iteration: int, t: int, result: SearchResult) -> dict:
+    """The searches table's row of the search at roll-in step ``t`` of ``iteration`` (``SEARCH_COLUMNS``)."""
+    return dict(
+        algorithm=algorithm,
+        iteration=iteration,
+        t=t,
+        **{column: getattr(result, name) for column, name in SEARCH_STATISTICS.items()},
+    )
+
+
+def trial_rows(algorithm: str, iteration: int, trials: list) -> list[dict]:
+    """The trials table's rows of π_i's evaluation trials (``pistam.evaluate.Trial``)."""
+    return [
+        dict(
+            algorithm=algorithm,
+            iteration=iteration,
+            trial=k,
+            seed=r.seed,
+            mean_reward=r.mean_reward,
+            success=r.success,
+            steps_taken=r.steps_taken,
+        )
+        for k, r in enumerate(trials)
+    ]
+
+
+def summary_row(algorithm: str, done: Iteration, searches: list[dict]) -> dict:
+    """The iterations table's row of iteration ``done``: D's size, seconds, π_i's rewards and the totals of its
+    searches' rows."""
+    rewards = np.array([r.mean_reward for r in done.trials])
+    searched, fitted, evaluated = done.seconds
+    return dict(
+        algorithm=algorithm,
+        iteration=done.iteration,
+        dataset_size=len(done.dataset),
+        rollin_search_seconds=searched,
+        fit_seconds=fitted,
+        iteration_seconds=searched + fitted,
+        eval_seconds=evaluated,
+        reward_mean=float(rewards.mean()),
+        reward_std=float(rewards.std()),
+        success_rate=float(np.mean([r.success for r in done.trials])),
+        **{f"expanded_{k}": int(sum(s[f"expanded_{k}"] for s in searches)) for k in REASONS},
+        expanded=int(sum(s["expanded"] for s in searches)),
+        rollout_steps=int(sum(s["rollout_steps"] for s in searches)),
+    )
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What one algorithm's run leaves behind (the tables are also written to disk when asked)."""
+
+    algorithm: str
+    policy: object
+    """π_N: a ``GMMPolicy`` or a scikit-learn pipeline (``pistam.policy.make_policy``)."""
+    theta: Theta
+    dataset: pd.DataFrame
+    trials: pd.DataFrame
+    """algorithm, iteration, trial, seed, mean_reward, success, steps_taken."""
+    searches: pd.DataFrame
+    """``SEARCH_COLUMNS``: algorithm, iteration, t, expanded_affordance, expanded_random, expanded_all, expanded,
+    rollout_steps, simulations, levels, seconds."""
+    iterations: pd.DataFrame
+    """algorithm, iteration, dataset_size, rollin_search_seconds, fit_seconds, iteration_seconds,
+    eval_seconds, reward_mean, reward_std, success_rate, expanded_* totals."""
+
+
+@dataclass
+class RunTables:
+    """The rows of one algorithm's three tables, iteration by iteration."""
+
+    algorithm: str
+    trials: list[dict] = field(default_factory=list)
+    searches: list[dict] = field(default_factory=list)
+    iterations: list[dict] = field(default_factory=list)
+
+    @classmethod
+    def read(cls, algorithm: str, done: dict[str, pd.DataFrame]) -> RunTables:
+        """The rows of the iterations written so far (``artifacts.read_iterations``'s tables)."""
+        return cls(algorithm, *(done[name].to_dict("records") for name in ("trials", "searches", "summary")))
+
+    def add(self, done: Iteration) -> dict[str, pd.DataFrame]:
+        """Add iteration ``done``'s rows; returns its own tables (as written beside its dataset and models)."""
+        searches = [search_row(self.algorithm, done.iteration, t, r) for t, r in done.searches]
+        trials = trial_rows(self.algorithm, done.iteration, done.trials)
+        summary = summary_row(self.algorithm, done, searches)
+        self.trials += trials
+        self.searches += searches
+        self.iterations.append(summary)
+        return {
+            "trials": pd.DataFrame(trials),
+            "searches": pd.DataFrame(searches, columns=SEARCH_COLUMNS),
+            "summary": pd.DataFrame([summary]),
+        }
+
+    def result(self, dataset: pd.DataFrame, policy, theta) -> RunResult:
+        """The run's result with π_N, θ_N and D."""
+        return RunResult(
+            algorithm=self.algorithm,
+            policy=policy,
+            theta=theta,
+            dataset=dataset,
+            trials=pd.DataFrame(self.trials),
+            searches=pd.DataFrame(self.searches, columns=SEARCH_COLUMNS),
+            iterations=pd.DataFrame(self.iterations),
+        )
 
 
 @dataclass(frozen=True)
@@ -77,70 +211,96 @@ def reproduce(
         artifacts.write_parquet(d0, out_dir / "d0.parquet")
         runs, recordings = {}, {}
         for algorithm in config.algorithms:
-            observer: Observer = Observer()
             completed = folder.completed.get(algorithm, 0)
-            if config.record:
-                import shutil
-
-                from pistam.record import RerunObserver
-
-                recordings[algorithm] = recordings_dir / f"{algorithm}.rrd"
-                observer = RerunObserver(recordings[algorithm])
-                if completed == 0 and observer.parts.exists():
-                    shutil.rmtree(observer.parts)  # parts of an earlier run in this recordings folder
+            observer, recordings[algorithm] = _observer(config, algorithm, recordings_dir, completed)
+            if recordings[algorithm] is None:
+                del recordings[algorithm]
             if completed == config.iterations + 1:
                 runs[algorithm] = finished_run(config, out_dir, algorithm)
                 continue
-            try:
-                runs[algorithm] = run(
-                    config,
-                    algorithm,
-                    d0=d0,
-                    out_dir=out_dir,
-                    observer=observer,
-                    progress=progress,
-                    completed=completed,
-                    saved=lambda i, a=algorithm: folder.mark(a, i),
-                    should_stop=should_stop,
-                    workers=workers,
-                    dask=dask,
-                )
-            except RunStopped:
-                folder.finish("interrupted")
-                raise
-        tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
-        for name, frame in tables.items():
-            artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
-        statement_rows = None
-        if "pistam" in runs:
-            from pistam.env import ACTION_NAMES
-            from pistam.heatmaps import affordance_heatmaps, paper_statements
-
-            statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
-            artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
-        table = None
-        if ladder:
-            from pistam.ladder import ladder as reference_ladder
-
-            table = reference_ladder(config, out_dir, workers=workers, dask=dask)
-            artifacts.write_parquet(table, out_dir / "ladder.parquet")
-        written = {}
-        if figures:
-            from pistam.figures import write_figures
-
-            written = write_figures(
-                out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
-            )
+            runs[algorithm] = _run(config, algorithm, folder, d0=d0, out_dir=out_dir, observer=observer,
+                                   progress=progress, completed=completed, should_stop=should_stop, workers=workers,
+                                   dask=dask)  # fmt: skip
+        tables, table, written = _write_results(config, out_dir, runs, figures, ladder, workers, dask)
         folder.finish("complete")
         return Experiment(
             out_dir=out_dir, runs=runs, tables=tables, recordings=recordings, figures=written, ladder=table
         )
 
 
+def _observer(config: Config, algorithm: str, recordings_dir: Path, completed: int) -> tuple[Observer, Path | None]:
+    """The observer of ``algorithm``'s run and its recording (none when ``config.record`` is off); the parts of
+    an earlier run in the recordings folder are removed unless this run continues it."""
+    if not config.record:
+        return Observer(), None
+    from pistam.record import RerunObserver
+
+    path = recordings_dir / f"{algorithm}.rrd"
+    observer = RerunObserver(path)
+    if completed == 0 and observer.parts.exists():
+        shutil.rmtree(observer.parts)  # parts of an earlier run in this recordings folder
+    return observer, path
+
+
+def _run(config: Config, algorithm: str, folder, **kwargs) -> RunResult:
+    """``loop.run`` of ``algorithm`` into the run folder, each iteration marked in its manifest when saved; a
+    stopped run marks the folder "interrupted"."""
+    from pistam.loop import RunStopped, run
+
+    try:
+        return run(config, algorithm, saved=lambda i: folder.mark(algorithm, i), **kwargs)
+    except RunStopped:
+        folder.finish("interrupted")
+        raise
+
+
+def _write_results(config: Config, out_dir: Path, runs: dict, figures: bool, ladder: bool, workers, dask):
+    """The runs' tables, the heat-map statements, the reference ladder and the figures, written under
+    ``out_dir``; returns (tables, ladder table or None, figures written)."""
+    tables = {name: pd.concat([getattr(r, name) for r in runs.values()], ignore_index=True) for name in TABLES}
+    for name, frame in tables.items():
+        artifacts.write_parquet(frame, out_dir / f"{name}.parquet")
+    statement_rows = None
+    if "pistam" in runs:
+        from pistam.env import ACTION_NAMES
+        from pistam.heatmaps import affordance_heatmaps, paper_statements
+
+        statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
+        artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
+    table = None
+    if ladder:
+        from pistam.ladder import ladder as reference_ladder
+
+        table = reference_ladder(config, out_dir, workers=workers, dask=dask)
+        artifacts.write_parquet(table, out_dir / "ladder.parquet")
+    written = {}
+    if figures:
+        from pistam.figures import write_figures
+
+        written = write_figures(
+            out_dir, tables=tables, runs=runs, config=config, ladder=table, statements=statement_rows
+        )
+    return tables, table, written
+
+
+def run_recorded(
+    config: Config, recordings_dir: str | Path, *, d0: pd.DataFrame | None = None, prefix: str = "", **kwargs
+) -> dict[str, RunResult]:
+    """``loop.run`` of every algorithm of ``config`` on one shared D0, each recorded to
+    ``recordings_dir/<prefix><algorithm>.rrd`` (``pistam.record.RerunObserver``); ``kwargs`` go to ``run``."""
+    from pistam.loop import run
+    from pistam.record import RerunObserver
+
+    d0 = config_dataset(config) if d0 is None else d0
+    runs = {}
+    for algorithm in config.algorithms:
+        observer = RerunObserver(Path(recordings_dir) / f"{prefix}{algorithm}.rrd")
+        runs[algorithm] = run(config, algorithm, d0=d0, observer=observer, **kwargs)
+    return runs
+
+
 def finished_run(config: Config, out_dir: Path, algorithm: str) -> RunResult:
     """The result of ``algorithm``'s complete run in ``out_dir``, read back from its iteration folders."""
-    from pistam.loop import SEARCH_COLUMNS
-
     dataset, policy, theta, done = artifacts.read_iterations(out_dir / algorithm, config.iterations + 1)
     return RunResult(
         algorithm=algorithm,

@@ -337,7 +337,8 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     """``rollin_lateral`` L: a roll-in's s_0 is Δ's start of its seed with the lateral offset redrawn in ±L
     from that seed; None is Δ itself. Both roll-in paths (β = 0 and β > 0) start there."""
     from pistam.env import FEATURE_INDEX
-    from pistam.loop import _rollin_reset, _rollin_seed
+    from pistam.rollin import rollin_reset
+    from pistam.seeds import start_seed
 
     wide = Config.quick(rollin_lateral=0.3)
     env = wide.make_env()
@@ -345,9 +346,9 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     lateral = []
     for seed in range(12):
         delta = env.reset(seed=seed)[0]
-        assert np.array_equal(_rollin_reset(env, Config.quick(), seed), delta)
-        start = _rollin_reset(env, wide, seed)
-        assert np.array_equal(start, _rollin_reset(env, wide, seed))  # the seed alone decides
+        assert np.array_equal(rollin_reset(env, Config.quick(), seed), delta)
+        start = rollin_reset(env, wide, seed)
+        assert np.array_equal(start, rollin_reset(env, wide, seed))  # the seed alone decides
         assert start[x] == delta[x] and start[yaw] == delta[yaw] and abs(delta[y]) <= 0.05 + 1e-9
         lateral.append(start[y])
     assert max(np.abs(lateral)) <= 0.3 and max(np.abs(lateral)) > 0.15 and min(lateral) < 0 < max(lateral)
@@ -357,7 +358,7 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
         run(config, "pistam", progress=False, observer=log)
         for k in range(2):
             t = k * config.rollin_steps + 1
-            _rollin_reset(env, config, _rollin_seed(config, 1, k))
+            rollin_reset(env, config, start_seed(config.seed, 1, k))
             after = env.step(log.steps[(1, t)])[0]
             assert np.allclose(log.features[(1, t)], after)
-            assert abs(after[y] - _rollin_reset(env, config, _rollin_seed(config, 1, k))[y]) < 0.05
+            assert abs(after[y] - rollin_reset(env, config, start_seed(config.seed, 1, k))[y]) < 0.05

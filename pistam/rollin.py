@@ -1,0 +1,84 @@
+"""The roll-ins of Algorithm 1 (line 1): π̃_{i-1} from s_0 ~ Δ for T steps, the states UCT then searches.
+
+π̃_{i-1} samples its action from the classifier's class posterior (``sample``). ``config.rollins`` roll-ins of
+T steps each start from their own s_0 ~ Δ (``rollin_reset``; the first from the seed Algorithm 1's single
+roll-in has always used) and t counts on across them. With ``rollin_expert`` β > 0 each step from s_{t-1}
+takes the search's a*_1 at s_{t-1} with probability β (``guided_rollin``; DAgger's mixture policy
+π̃ = β π* + (1 − β) π̂), so that roll-in searches as it goes. Every draw comes from ``pistam.seeds``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pistam.config import Config
+from pistam.env import HandoverEnv
+from pistam.env.simulator import HandoverSimulator
+from pistam.searches import SearchTask, search_env, search_state
+from pistam.seeds import lateral_rng, rollin_rng, start_seed
+
+if TYPE_CHECKING:
+    from pistam.watch import Watch
+
+
+def sample(policy, obs: np.ndarray, rng: np.random.Generator) -> int:
+    """π̃_{i-1}'s action at ``obs``: drawn from the classifier's class posterior."""
+    proba = policy.predict_proba(obs[None, :])[0]
+    return int(policy.classes_[rng.choice(len(proba), p=proba)])
+
+
+def rollin_reset(env: HandoverEnv, config: Config, seed: int) -> np.ndarray:
+    """A roll-in's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
+    the same seed) when that is set."""
+    if config.rollin_lateral is None:
+        return env.reset(seed=seed)[0]
+    lateral = lateral_rng(seed).uniform(-1.0, 1.0) * config.rollin_lateral
+    return env.reset(seed=seed, options={"lateral": float(lateral)})[0]
+
+
+def rollin(env: HandoverEnv, policy, config: Config, watch: Watch) -> list[tuple[int, object]]:
+    """``(t, snapshot of s_t)`` for t = 1 … T·rollins along the roll-ins of π̃_{i-1} in iteration
+    ``watch.iteration``; the observer gets each step with the env at s_t. An episode that ends restarts from Δ
+    (a seed drawn from the roll-in stream)."""
+    i = watch.iteration
+    rng = rollin_rng(config.seed, i)
+    starts = []
+    for t in range(1, config.rollin_steps * config.rollins + 1):
+        if (t - 1) % config.rollin_steps == 0:
+            obs = rollin_reset(env, config, start_seed(config.seed, i, (t - 1) // config.rollin_steps))
+        action = sample(policy, obs, rng)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        watch.rollin_step(t=t, features=obs, action=action, reward=reward)
+        if terminated or truncated:
+            obs = rollin_reset(env, config, int(rng.integers(1 << 31)))
+        starts.append((t, env.get_state()))
+    return starts
+
+
+def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
+    """Roll-in k of iteration i with the search inside it (``rollin_expert`` = β > 0): the step from s_{t-1}
+    takes the search's a*_1 at s_{t-1} with probability β, else π̃_{i-1}'s sample (DAgger's mixture policy
+    π̃ = β π* + (1 − β) π̂). Its own Generator, so the roll-ins run in any order on any worker.
+    Returns ``(t, snapshot, s_t, action, reward, search result)`` per step."""
+    config, i, policy = task.config, task.iteration, task.policy
+    env = search_env(config)
+    sim = HandoverSimulator(env)
+    rng = rollin_rng(config.seed, i, k)
+    obs = rollin_reset(env, config, start_seed(config.seed, i, k))
+    steps, result = [], None
+    for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
+        action = sample(policy, obs, rng)
+        if result is not None and len(result.actions) and rng.random() < config.rollin_expert:
+            action = int(result.actions[0])
+        obs, reward, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs = rollin_reset(env, config, int(rng.integers(1 << 31)))
+        snapshot = env.get_state()
+        result = search_state(
+            sim, config, task.algorithm, task.theta, iteration=i, t=t, policy=policy, record_trace=task.record_trace
+        )
+        env.set_state(snapshot)
+        steps.append((t, snapshot, obs, action, reward, result))
+    return steps
