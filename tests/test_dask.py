@@ -9,8 +9,8 @@ from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.loop import SearchTask, fit_models, search_all
-from pistam.searches import SEARCH_CHUNK
 from pistam.parallel import engine
+from pistam.searches import SEARCH_CHUNK
 
 
 @pytest.fixture(scope="module")
