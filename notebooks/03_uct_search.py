@@ -16,8 +16,6 @@ SEED = 0
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("RERUN_NOTEBOOK_ASSET", "inline")
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
@@ -25,10 +23,11 @@ from pistam.config import Config
 from pistam.datasets import initial_dataset
 from pistam.env import ACTION_NAMES, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
+from pistam.legal import REASON_NAMES
 from pistam.loop import fit_models, search_state
-from pistam.record import RerunObserver, show_inline
+from pistam.record import show_inline
 from pistam.record_blueprint import layout
-from pistam.sta import REASON_NAMES
+from pistam.record_search import record_search
 
 config = Config.quick() if FAST else Config()
 env = HandoverEnv()
@@ -108,11 +107,8 @@ pd.DataFrame(
 # %%
 paths = {}
 for name, result in (("pistam", pistam), ("baseline", baseline)):
-    paths[name] = Path(f"../recordings/notebooks/03_uct_search_{name}.rrd")
-    observer = RerunObserver(paths[name])
-    observer.run_started(algorithm=name, config=config, env=env)
-    observer.search_done(algorithm=name, iteration=1, t=1, result=result)
-    observer.run_done(algorithm=name)
+    path = f"../recordings/notebooks/03_uct_search_{name}.rrd"
+    paths[name] = record_search(path, config=config, env=env, algorithm=name, result=result, iteration=1, t=1)
 
 # %% [markdown]
 # The π-STAM search in the viewer: the tree and a*_h in the 3D scene; the level roots' log f − log λ, legal

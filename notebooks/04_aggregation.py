@@ -19,12 +19,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pandas as pd
 
-from pistam.aggregation import aggregate, deduplicate, pairs_to_frame
+from pistam.aggregation import deduplicate
 from pistam.config import Config
 from pistam.datasets import initial_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
-from pistam.loop import fit_models, search_state
+from pistam.loop import aggregate_search, fit_models, search_state
 from pistam.similarity import near_mask
 
 config = Config.quick() if FAST else Config()
@@ -45,23 +45,14 @@ log = []
 for t in range(1, SEARCHES + 1):
     env.step(ACTION_NAMES.index("B-F") if t % 2 else ACTION_NAMES.index("B-N"))
     result = search_state(sim, config, "pistam", theta, iteration=1, t=t)
-    new = pairs_to_frame(
-        result.states,
-        result.actions,
-        FEATURE_NAMES,
-        source="uct",
-        iteration=1,
-        t=t,
-        h=np.arange(1, len(result.actions) + 1),
-    )
     before = len(dataset)
-    dataset = aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho)
+    dataset = aggregate_search(dataset, result, iteration=1, t=t, rho=config.rho)  # D ← aggregate(D, D_new, ρ)
     log.append(
         {
             "t": t,
-            "D_new": len(new),
-            "labels": " ".join(ACTION_NAMES[a] for a in new["action"]),
-            "removed from D": before + len(new) - len(dataset),
+            "D_new": len(result.actions),
+            "labels": " ".join(ACTION_NAMES[a] for a in result.actions),
+            "removed from D": before + len(result.actions) - len(dataset),
             "|D|": len(dataset),
         }
     )

@@ -21,8 +21,8 @@ import pandas as pd
 
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.loop import run
-from pistam.record import RerunObserver, show_inline
+from pistam.experiment import run_recorded
+from pistam.record import show_inline
 
 config = Config.quick(seed=SEED) if FAST else Config(seed=SEED, rollin_steps=10)  # recording is on by default
 d0 = config_dataset(config)
@@ -30,10 +30,7 @@ print(config)
 
 # %%
 recordings = Path("../recordings/notebooks")
-results = {
-    algorithm: run(config, algorithm, d0=d0, observer=RerunObserver(recordings / f"05_loop_{algorithm}.rrd"))
-    for algorithm in config.algorithms
-}
+results = run_recorded(config, recordings, d0=d0, prefix="05_loop_")  # one .rrd per algorithm
 
 # %% [markdown]
 # ## Per iteration: reward, expanded states by reason, time

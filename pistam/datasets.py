@@ -20,6 +20,7 @@ from pistam.aggregation import pairs_to_frame
 from pistam.config import PRIORS, Config
 from pistam.env import FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.actions import HEAD_ACTIONS
+from pistam.seeds import d0_rng
 
 NO_EYE_CONTACT_ACTIONS: tuple[int, ...] = (*HEAD_ACTIONS, NULL_ACTION)
 """The actions the eye-contact prior allows while the human is not looking at the robot."""
@@ -62,8 +63,9 @@ def demonstration_pairs(
 
 
 def initial_dataset(env: HandoverEnv, *, prior: str, per_action: int, walk: int, seed: int) -> pd.DataFrame:
-    """D0 with ``per_action × 27`` rows, columns = the state features + ``action`` + ``source``."""
-    rng = np.random.default_rng(np.random.SeedSequence([seed, 0xD0]))
+    """D0 with ``per_action × 27`` rows, columns = the state features + ``action`` + ``source``; every draw from
+    ``pistam.seeds.d0_rng(seed)``."""
+    rng = d0_rng(seed)
     n = per_action * N_ACTIONS
     if prior == "random":
         states = random_states(env, n, walk=walk, rng=rng)

@@ -18,7 +18,7 @@ from pistam.env import FEATURE_SCALE, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import greedy
 from pistam.parallel import engine
-from pistam.seeds import search_rng
+from pistam.seeds import search_rng, walk_rng
 from pistam.sta import Theta, all_legal, legal_actions, log_affordances
 from pistam.uct import LegalFn, SearchResult, search
 
@@ -133,7 +133,7 @@ def walk_starts(env: HandoverEnv, n: int, *, seed: int, walk_seed: int = 0) -> l
     states to hand to ``search_all`` outside a roll-in (benchmarks, tests)."""
     env.reset(seed=seed)
     starts = []
-    for t, action in enumerate(np.random.default_rng(walk_seed).integers(N_ACTIONS, size=n), start=1):
+    for t, action in enumerate(walk_rng(walk_seed).integers(N_ACTIONS, size=n), start=1):
         env.step(int(action))
         starts.append((t, env.get_state()))
     return starts

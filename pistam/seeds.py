@@ -14,6 +14,7 @@ run in any order, on any worker, and draw the same numbers.
 | a start's lateral offset | ``[start seed, 0x1A7]`` | ``rollin.rollin_reset`` |
 | the search at (i, t) (UCT and ε of Eq. 2) | ``[seed, i, t]`` | ``searches.search_state`` |
 | a ladder trial's controller | ``[seed, trial seed, 0x7A1]`` | ``ladder`` |
+| a random walk to search from (benchmarks, tests) | ``walk_seed`` | ``searches.walk_starts`` |
 
 Evaluation trial k starts from Δ with seed ``config.trial_seed + k`` (``pistam.config``).
 """
@@ -86,3 +87,8 @@ def lateral_rng(start: int) -> np.random.Generator:
 def ladder_rng(seed: int, trial_seed: int) -> np.random.Generator:
     """A reference controller's draws in the ladder trial of Δ seed ``trial_seed``."""
     return _generator(seed, trial_seed, LADDER_SALT)
+
+
+def walk_rng(walk_seed: int) -> np.random.Generator:
+    """The actions of a random walk to states to search from, outside a run (``searches.walk_starts``)."""
+    return np.random.default_rng(walk_seed)
