@@ -233,11 +233,18 @@ DASK_HELP = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from pistam.config import DATA_CHOICES, POLICIES
-
     parser = argparse.ArgumentParser(prog="pistam", description=__doc__)
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_run_commands(sub)
+    _add_other_commands(sub)
+    return parser
+
+
+def _add_run_commands(sub) -> None:
+    """``reproduce`` and ``train``: the same flags (``train`` adds ``--algorithm``)."""
+    from pistam.config import DATA_CHOICES, POLICIES
+
     for name, helptext in (
         ("reproduce", "run π-STAM and the baseline (pistam/config.py defaults); write tables, figures, recordings"),
         ("train", "run one algorithm (--algorithm) and write its tables, figures and recording"),
@@ -264,6 +271,10 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "train":
             p.add_argument("--algorithm", choices=("pistam", "baseline"), default="pistam")
         p.set_defaults(func=_reproduce)
+
+
+def _add_other_commands(sub) -> None:
+    """``evaluate``, ``sweep``, ``report``, ``screenshot`` and ``demo``."""
     ev = sub.add_parser("evaluate", help="the reference ladder and every saved π_i of a run; writes ladder.parquet")
     ev.add_argument("--run", help="a run folder (default: references only, on the default config)")
     ev.add_argument("--references", help="comma-separated subset of random,stand_still,scripted,uct,uct_theta")
@@ -293,7 +304,6 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=_demo)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -212,12 +212,8 @@ def reproduce(
         runs, recordings = {}, {}
         for algorithm in config.algorithms:
             completed = folder.completed.get(algorithm, 0)
-            observer, recordings[algorithm] = _observer(config, algorithm, recordings_dir, completed)
-            if recordings[algorithm] is None:
-                del recordings[algorithm]
-            if completed == config.iterations + 1:
-                runs[algorithm] = finished_run(config, out_dir, algorithm)
-                continue
+            observer, path = _observer(config, algorithm, recordings_dir, completed)
+            recordings.update({} if path is None else {algorithm: path})
             runs[algorithm] = _run(config, algorithm, folder, d0=d0, out_dir=out_dir, observer=observer,
                                    progress=progress, completed=completed, should_stop=should_stop, workers=workers,
                                    dask=dask)  # fmt: skip
@@ -244,9 +240,11 @@ def _observer(config: Config, algorithm: str, recordings_dir: Path, completed: i
 
 def _run(config: Config, algorithm: str, folder, **kwargs) -> RunResult:
     """``loop.run`` of ``algorithm`` into the run folder, each iteration marked in its manifest when saved; a
-    stopped run marks the folder "interrupted"."""
+    stopped run marks the folder "interrupted". A run the folder holds complete is read back instead."""
     from pistam.loop import RunStopped, run
 
+    if kwargs["completed"] == config.iterations + 1:
+        return finished_run(config, Path(kwargs["out_dir"]), algorithm)
     try:
         return run(config, algorithm, saved=lambda i: folder.mark(algorithm, i), **kwargs)
     except RunStopped:
@@ -317,9 +315,22 @@ def results_markdown(out_dir: str | Path) -> str:
     """The README's results tables, from a ``reproduce`` run folder's parquet files.
 
     One row per iteration (reward ± std and handovers of both algorithms, expansions per search, seconds per
-    iteration), then the reference ladder (best first).
+    iteration), then the heat-map statements and the reference ladder (best first) when the run has them.
     """
     out_dir = Path(out_dir)
+    text = _iterations_markdown(out_dir)
+    if (out_dir / "heatmap_statements.parquet").exists():
+        text += "\n\n" + _statements_markdown(pd.read_parquet(out_dir / "heatmap_statements.parquet"))
+    if (out_dir / "ladder.parquet").exists():
+        text += "\n\n" + _ladder_markdown(pd.read_parquet(out_dir / "ladder.parquet"))
+    return text
+
+
+_NAMES = {"pistam": "π-STAM", "baseline": "baseline"}
+
+
+def _iterations_markdown(out_dir: Path) -> str:
+    """One row per iteration: reward ± std and handovers, expansions per search, seconds per iteration."""
     iterations = pd.read_parquet(out_dir / "iterations.parquet")
     trials = pd.read_parquet(out_dir / "trials.parquet")
     searches = pd.read_parquet(out_dir / "searches.parquet")
@@ -328,14 +339,11 @@ def results_markdown(out_dir: str | Path) -> str:
     per_search = searches.groupby(["algorithm", "iteration"])[["expanded", "expanded_affordance", "expanded_random"]]
     per_search = per_search.mean()
     algorithms = [a for a in ("pistam", "baseline") if a in set(iterations["algorithm"])]
-    names = {"pistam": "π-STAM", "baseline": "baseline"}
     header = ["iteration"]
     for a in algorithms:
-        header += [f"{names[a]} reward (± std)", f"{names[a]} handovers"]
-    for a in algorithms:
-        header += [f"{names[a]} expanded / search"]
-    for a in algorithms:
-        header += [f"{names[a]} s / iteration"]
+        header += [f"{_NAMES[a]} reward (± std)", f"{_NAMES[a]} handovers"]
+    header += [f"{_NAMES[a]} expanded / search" for a in algorithms]
+    header += [f"{_NAMES[a]} s / iteration" for a in algorithms]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     rows = iterations.set_index(["algorithm", "iteration"])
     for i in sorted(set(iterations["iteration"])):
@@ -353,24 +361,27 @@ def results_markdown(out_dir: str | Path) -> str:
                 )
             else:
                 cells.append(f"{per_search.loc[(a, i)].expanded:.0f}")
-        for a in algorithms:
-            cells.append("—" if i == 0 else f"{rows.loc[(a, i)].iteration_seconds:.1f}")
+        cells += ["—" if i == 0 else f"{rows.loc[(a, i)].iteration_seconds:.1f}" for a in algorithms]
         lines.append("| " + " | ".join(cells) + " |")
-    text = "\n".join(lines)
-    if (out_dir / "heatmap_statements.parquet").exists():
-        statements = pd.read_parquet(out_dir / "heatmap_statements.parquet")
-        rows = ["| heat-map statement (θ_N of π-STAM) | action | cells where it holds |", "|---|---|---|"]
-        for r in statements.itertuples():
-            rows.append(f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |")
-        text += "\n\n" + "\n".join(rows)
-    if (out_dir / "ladder.parquet").exists():
-        ladder = pd.read_parquet(out_dir / "ladder.parquet").sort_values("reward_mean", ascending=False)
-        rows = ["| controller | reward (± std) | handovers | mean steps to handover |", "|---|---|---|---|"]
-        for r in ladder.itertuples():
-            name = r.controller if r.controller != "pi" else f"π_{r.iteration} ({names.get(r.algorithm, r.algorithm)})"
-            if r.controller == "uct_theta":
-                name = f"uct_theta (θ_{r.iteration} of π-STAM)"
-            steps = "—" if pd.isna(r.steps_to_handover) else f"{r.steps_to_handover:.1f}"
-            rows.append(f"| {name} | {r.reward_mean:.3f} ± {r.reward_std:.3f} | {r.handovers}/{r.trials} | {steps} |")
-        text += "\n\n" + "\n".join(rows)
-    return text
+    return "\n".join(lines)
+
+
+def _statements_markdown(statements: pd.DataFrame) -> str:
+    """The paper's heat-map statements on θ_N of π-STAM and the cells where each holds."""
+    rows = ["| heat-map statement (θ_N of π-STAM) | action | cells where it holds |", "|---|---|---|"]
+    for r in statements.itertuples():
+        rows.append(f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |")
+    return "\n".join(rows)
+
+
+def _ladder_markdown(ladder: pd.DataFrame) -> str:
+    """The reference ladder, best first."""
+    ladder = ladder.sort_values("reward_mean", ascending=False)
+    rows = ["| controller | reward (± std) | handovers | mean steps to handover |", "|---|---|---|---|"]
+    for r in ladder.itertuples():
+        name = r.controller if r.controller != "pi" else f"π_{r.iteration} ({_NAMES.get(r.algorithm, r.algorithm)})"
+        if r.controller == "uct_theta":
+            name = f"uct_theta (θ_{r.iteration} of π-STAM)"
+        steps = "—" if pd.isna(r.steps_to_handover) else f"{r.steps_to_handover:.1f}"
+        rows.append(f"| {name} | {r.reward_mean:.3f} ± {r.reward_std:.3f} | {r.handovers}/{r.trials} | {steps} |")
+    return "\n".join(rows)

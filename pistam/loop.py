@@ -244,6 +244,25 @@ class RunStopped(Exception):
         self.algorithm, self.iteration = algorithm, iteration
 
 
+def _check_run(config: Config, algorithm: str, completed: int, out_dir, workers: int, dask: str | None) -> None:
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    check_workers(workers)
+    check_dask(dask)
+    if not 0 <= completed <= config.iterations + 1 or (completed and out_dir is None):
+        raise ValueError(f"completed must be in [0, {config.iterations + 1}] and needs out_dir, got {completed}")
+
+
+def _start(config: Config, algorithm: str, d0: pd.DataFrame, folder: Path | None, completed: int):
+    """(D, π, θ) to start from and the tables so far: D ← D0 (near-duplicates removed) and no models, or, when
+    ``completed`` > 0, what the first ``completed`` iterations wrote into ``folder``."""
+    start = (deduplicate(d0, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho), None, None)
+    if not completed:
+        return start, RunTables(algorithm)
+    dataset, policy, theta, done = artifacts.read_iterations(folder, completed)
+    return (dataset, policy, theta), RunTables.read(algorithm, done)
+
+
 def run(
     config: Config,
     algorithm: str,
@@ -269,22 +288,13 @@ def run(
     ("local" or tcp://HOST:PORT), run each iteration's searches (``improve``, ``pistam.parallel.engine``);
     every result is the same for any number and either backend.
     """
-    if algorithm not in ALGORITHMS:
-        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
-    check_workers(workers)
-    check_dask(dask)
-    if not 0 <= completed <= config.iterations + 1 or (completed and out_dir is None):
-        raise ValueError(f"completed must be in [0, {config.iterations + 1}] and needs out_dir, got {completed}")
+    _check_run(config, algorithm, completed, out_dir, workers, dask)
     watch = Watch(observer or Observer(), algorithm)
     env = config.make_env()
     d0 = config_dataset(config, env) if d0 is None else d0
     folder = None if out_dir is None else Path(out_dir) / algorithm
     watch.run_started(config=config, env=env)
-    tables = RunTables(algorithm)
-    start = (deduplicate(d0, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=config.rho), None, None)  # D ← D0
-    if completed:
-        dataset, policy, theta, done = artifacts.read_iterations(folder, completed)
-        start, tables = (dataset, policy, theta), RunTables.read(algorithm, done)
+    start, tables = _start(config, algorithm, d0, folder, completed)
     i, last = completed, start
     steps = dict(progress=progress, should_stop=should_stop, workers=workers, dask=dask)
     try:

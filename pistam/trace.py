@@ -140,7 +140,7 @@ class SearchResult:
 @dataclass(frozen=True, eq=False)
 class Level:
     """One level h of a search: its grown ``tree``, the chosen a*_h, its ``value`` V(T(s, a*_h)), and the real
-    step's s_{t+h} (``next_features`` (D,), ``next_done``)."""
+    step's s_{t+h} (``next_features`` (D,), ``next_done``, ``next_reward``)."""
 
     level: int
     tree: Tree
@@ -148,6 +148,7 @@ class Level:
     value: float
     next_features: np.ndarray
     next_done: bool
+    next_reward: float
 
 
 def level_trace(level: Level, value: str = "average") -> LevelTrace:

@@ -127,25 +127,23 @@ def search(
     prefer: Callable[[np.ndarray], np.ndarray] | None = None,
     tolerance: float = 0.0,
 ) -> SearchResult:
-    """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1).
+    """UCT from the simulator's current state s_t (Sec. IV step 2, Eq. 1): D_new = (states (h, D), actions (h,)),
+    h ≤ H, in a ``SearchResult``.
 
     Args:
         sim: at s_t; restored to s_t on return.
-        legal_fn: features (D,) → legal set (Eq. 2 with ε); called once per tree node
-            at its creation (not for leaves: ``done`` or at the depth limit) and once
-            per later rollout state (a new node's own set serves its first rollout step).
+        legal_fn: features (D,) → legal set (Eq. 2 with ε); called once per tree node at its creation (not for
+            leaves: ``done`` or at the depth limit) and once per later rollout state (a new node's own set serves
+            its first rollout step).
         rng: every random choice of the search.
         horizon: H, levels and the window [t, t+H]; level h looks H − h + 1 steps ahead.
-        exploration: C of Eq. 1 (the paper gives no value; 1/√2 is a common choice
-            for rewards in [0, 1]).
-        simulations_per_legal: UCT simulations per legal root action after each root
-            action has been expanded once.
+        exploration: C of Eq. 1 (the paper gives no value; 1/√2 is a common choice for rewards in [0, 1]).
+        simulations_per_legal: UCT simulations per legal root action after each has been expanded once.
         scale: (D,) one action step per feature, for the ρ comparison.
         rho: ρ of the node comparison (Sec. IV).
-        final_exploration: C used for the choice of a*_h; None → ``exploration``,
-            i.e. Eq. 1 as the paper writes it. 0 → the best mean value.
-        rollout: the rollout policy, features (D,) → action; None → uniformly random
-            legal actions (the paper's UCT).
+        final_exploration: C used for the choice of a*_h; None → ``exploration``, i.e. Eq. 1 as the paper
+            writes it. 0 → the best mean value.
+        rollout: the rollout policy, features (D,) → action; None → uniformly random legal actions (the paper).
         backup: "final" — V is the mean final reward of the simulations (the paper); "mean" — the mean
             reward along each simulation after the edge (``pistam.tree._Growth.backup``).
         value: the V of Eq. 1: "average" — the mean of an edge's samples (UCT); "best" — its best sample,
@@ -156,38 +154,41 @@ def search(
         prefer: features (D,) → (A,) scores (e.g. π_{i-1}'s probabilities). With ``value == "best"`` and
             ``final_exploration == 0``, a*_h is then the preferred action among the legal ones whose value is
             within ``tolerance`` of the best (ties to the first); ``tolerance`` 0 or no ``prefer``: the best.
-
-    Returns:
-        SearchResult with D_new = (states (h, D), actions (h,)), h ≤ H.
     """
     c, c_final = _checked(horizon, simulations_per_legal, exploration, final_exploration, backup, value, tolerance)
-    start = time.perf_counter()
-    origin = sim.get_state()
+    start, origin = time.perf_counter(), sim.get_state()
     x = np.array(sim.features(), dtype=np.float64)
     if x.ndim != 1:
         raise ValueError(f"sim.features() must have shape (D,), got {x.shape}")
-    grown = dict(scale=validate_scale(scale, x.shape[0]), rho=validate_rho(rho), rollout=rollout, backup=backup)
-    levels, snapshot, reward, horizon = [], origin, 0.0, int(horizon)
-    for h in range(1, horizon + 1):
-        legal = checked_legal(legal_fn, x, int(sim.n_actions))
-        n_legal = int(np.count_nonzero(legal.mask))
-        if n_legal == 0:
-            raise ValueError(
-                f"legal_fn marked no action legal at the level-{h} root; the STA "
-                "must keep at least the most afforded action legal (Eq. 2)"
-            )
-        # The first n_legal simulations expand each legal root action once (unexpanded actions come first),
-        # then the UCT budget of simulations_per_legal × n_legal.
-        simulations = (1 + int(simulations_per_legal)) * n_legal
-        tree = grow(sim, legal_fn, rng, root=(snapshot, x, reward, legal), depth_limit=horizon - h + 1,
-                    simulations=simulations, exploration=c, value=value, **grown)  # fmt: skip
-        a = choose(tree, c_final, rng, value=value, prefer=prefer, tolerance=tolerance)  # Eq. 1
-        sim.set_state(snapshot)
-        next_x, next_reward, done = sim.step(a)
-        next_x, done = np.array(next_x, dtype=np.float64), bool(done)
-        levels.append(Level(h, tree, a, tree.root_values(value)[a], next_x, done))
-        if done or h == horizon:
+    grown = dict(scale=validate_scale(scale, x.shape[0]), rho=validate_rho(rho), rollout=rollout, backup=backup,
+                 value=value, exploration=c)  # fmt: skip
+    chosen = dict(c=c_final, value=value, prefer=prefer, tolerance=tolerance)
+    levels, root, horizon = [], (origin, x, 0.0), int(horizon)
+    for h in range(1, horizon + 1):  # the receding horizon: level h searches from s_{t+h−1}
+        levels.append(_level(sim, legal_fn, rng, h, root, horizon, int(simulations_per_legal), grown, chosen))
+        if levels[-1].next_done or h == horizon:
             break
-        x, reward, snapshot = next_x, float(next_reward), sim.get_state()
+        root = (sim.get_state(), levels[-1].next_features, levels[-1].next_reward)
     sim.set_state(origin)
     return search_result(levels, seconds=time.perf_counter() - start, value=value, trace=record_trace)
+
+
+def _level(sim, legal_fn, rng, h, root, horizon, per_legal, grown, chosen) -> Level:
+    """Level h from ``root`` = (snapshot, features, reward) of s_{t+h−1}: its tree, a*_h, the real step."""
+    snapshot, x, reward = root
+    legal = checked_legal(legal_fn, x, int(sim.n_actions))
+    n_legal = int(np.count_nonzero(legal.mask))
+    if n_legal == 0:
+        raise ValueError(
+            f"legal_fn marked no action legal at the level-{h} root; the STA "
+            "must keep at least the most afforded action legal (Eq. 2)"
+        )
+    # The first n_legal simulations expand each legal root action once (unexpanded actions come first), then
+    # the UCT budget of simulations_per_legal × n_legal.
+    tree = grow(sim, legal_fn, rng, root=(snapshot, x, reward, legal), depth_limit=horizon - h + 1,
+                simulations=(1 + per_legal) * n_legal, **grown)  # fmt: skip
+    a = choose(tree, rng=rng, **chosen)  # Eq. 1
+    sim.set_state(snapshot)
+    next_x, next_reward, done = sim.step(a)
+    value = tree.root_values(chosen["value"])[a]
+    return Level(h, tree, a, value, np.array(next_x, dtype=np.float64), bool(done), float(next_reward))
