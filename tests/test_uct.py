@@ -9,6 +9,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
+from pistam.tree import choose, grow
 from pistam.uct import REASON_NAMES, search, search_rng
 
 
@@ -663,3 +664,141 @@ def test_more_errors_name_the_problem():
 
     with pytest.raises(ValueError, match=r"^sim\.features\(\) must have shape \(D,\)"):
         run(Flat(), all_legal, 0)
+
+
+# --- Golden trees: the exact arrays of pistam.tree.Tree after grow, on tiny deterministic simulators. ---
+
+
+class Merge:
+    """Both actions reach the same state, features (depth, 0): every second expansion is a transposition.
+    R = (depth + a) / 4 of the step taken, so a node keeps the reward of its first arrival."""
+
+    n_actions = 2
+
+    def __init__(self):
+        self.depth = 0
+
+    def get_state(self):
+        return self.depth
+
+    def set_state(self, snapshot):
+        self.depth = snapshot
+
+    def features(self):
+        return np.array([self.depth, 0.0])
+
+    def step(self, action):
+        self.depth += 1
+        return self.features(), 0.25 * self.depth + 0.25 * action, False
+
+
+def both_legal(x):
+    return legal_from(np.ones(2, dtype=bool), 3)
+
+
+def _grow(sim, legal_fn, seed, **kw):
+    rng = np.random.default_rng(seed)
+    x = np.asarray(sim.features(), dtype=np.float64)
+    reward = sim.reward() if hasattr(sim, "reward") else 0.0
+    root = (sim.get_state(), x, reward, legal_fn(x))
+    return grow(sim, legal_fn, rng, root=root, scale=np.ones(x.shape[0]), rho=0.5, **kw), rng
+
+
+def test_golden_tree_with_transpositions():
+    tree, rng = _grow(Merge(), both_legal, 0, depth_limit=2, simulations=4, exploration=0.5)
+    eq = np.testing.assert_array_equal
+    eq(tree.n, [[2, 2], [1, 1], [0, 0]])
+    eq(tree.w, [[1.25, 1.5], [0.5, 0.75], [0.0, 0.0]])
+    eq(tree.best, [[0.75, 0.75], [0.5, 0.75], [-np.inf, -np.inf]])
+    eq(tree.children, [[1, 1], [2, 2], [-1, -1]])  # both actions lead to the same node
+    eq(tree.parent, [-1, 0, 1])
+    eq(tree.depth, [0, 1, 2])
+    eq(tree.reward, [0.0, 0.5, 0.5])  # the first arrivals: action 1 into node 1, action 0 into node 2
+    eq(tree.done, [False, False, False])
+    eq(tree.mask, [[True, True], [True, True], [False, False]])  # node 2 is at the depth limit: a leaf
+    eq(tree.reason, [[3, 3], [3, 3], [0, 0]])
+    eq(tree.features, [[0, 0], [1, 0], [2, 0]])
+    assert tree.legal[2] is None and tree.depth_limit == 2
+    e = tree.expansions
+    eq(e.parent, [0, 0, 1, 1])
+    eq(e.action, [1, 0, 0, 1])
+    eq(e.child, [1, 1, 2, 2])
+    eq(e.reward, [0.5, 0.25, 0.5, 0.75])  # the simulated child's own reward, also when transposed
+    eq(e.transposed, [False, True, False, True])
+    eq(e.features, [[1, 0], [1, 0], [2, 0], [2, 0]])
+    r = tree.rollouts
+    eq(r.expansion, [0, 1])
+    eq(r.action, [1, 1])
+    eq(r.reward, [0.75, 0.75])
+    eq(r.features, [[2, 0], [2, 0]])
+    eq(r.mask, [[True, True], [True, True]])
+    assert (tree.simulations, tree.legal_calls) == (4, 2)  # node 1's set, and the transposed rollout's
+    eq(tree.root_values("average"), [0.625, 0.75])
+    eq(tree.root_values("best"), [0.75, 0.75])
+    assert choose(tree, 0.5, rng) == 1
+    assert choose(tree, 0.0, rng, value="best") == 0  # exact ties of the best window: the first action
+
+
+def test_golden_tree_of_a_two_step_choice():
+    tree, rng = _grow(TwoStep(), both_legal, 0, depth_limit=2, simulations=6, exploration=0.5)
+    eq = np.testing.assert_array_equal
+    eq(tree.n, [[1, 5], [2, 2], [0, 0], [0, 0], [0, 0]])
+    eq(tree.w, [[0.0, 3.0], [1.2, 1.2], [0, 0], [0, 0], [0, 0]])
+    eq(tree.best, [[0.0, 0.6], [0.6, 0.6], *[[-np.inf, -np.inf]] * 3])
+    eq(tree.children, [[2, 1], [3, 4], [-1, -1], [-1, -1], [-1, -1]])
+    eq(tree.parent, [-1, 0, 0, 1, 1])
+    eq(tree.depth, [0, 1, 1, 2, 2])
+    eq(tree.reward, [0, 0, 0, 0.6, 0.6])
+    eq(tree.mask, [[True, True]] * 3 + [[False, False]] * 2)
+    eq(tree.features, [[0, 0], [1, 1], [1, 0], [2, 1], [2, 3]])
+    eq(tree.expansions.parent, [0, 0, 1, 1])
+    eq(tree.expansions.action, [1, 0, 0, 1])
+    eq(tree.expansions.child, [1, 2, 3, 4])
+    eq(tree.expansions.transposed, [False] * 4)
+    eq(tree.rollouts.expansion, [0, 1])
+    eq(tree.rollouts.action, [1, 1])
+    eq(tree.rollouts.reward, [0.6, 0.0])
+    assert (tree.simulations, tree.legal_calls) == (6, 2)
+    assert choose(tree, 0.5, rng) == 1 and choose(tree, 0.0, rng, value="best") == 1
+
+
+def test_golden_tree_of_a_grid_walk_with_a_legal_pattern_and_mean_backup():
+    tree, rng = _grow(GridWalk(goal=(2, 1)), pattern_legal, 1, depth_limit=2, simulations=9, exploration=0.7,
+                      backup="mean")  # fmt: skip
+    eq = np.testing.assert_array_equal
+    eq(tree.n[:4], [[3, 3, 3, 0, 0], [1, 0, 0, 1, 0], [0, 0, 0, 1, 1], [1, 0, 1, 0, 0]])
+    assert tree.n[4:].sum() == 0
+    np.testing.assert_allclose(tree.w[0], [0.17625, 0.47222222222, 0.11902777778, 0, 0], rtol=1e-10)
+    np.testing.assert_allclose(tree.best[0, :3], [0.0625, 0.18055555556, 0.05125], rtol=1e-10)
+    eq(tree.children[:4], [[3, 1, 2, -1, -1], [4, -1, -1, 7, -1], [-1, -1, -1, 9, 6], [8, -1, 5, -1, -1]])
+    eq(tree.parent, [-1, 0, 0, 0, 1, 3, 2, 1, 3, 2])
+    eq(tree.depth, [0, 1, 1, 1, 2, 2, 2, 2, 2, 2])
+    eq(tree.features, [[0, 0], [1, 0], [-1, 0], [0, 0], [1, 0], [-1, 0], [-1, -1], [1, 1], [0, 0], [-1, 1]])
+    eq(tree.mask[:4], [pattern_mask(x) for x in tree.features[:4]])  # the pattern: ±x on even x, ±y on odd
+    assert not tree.mask[4:].any() and (tree.reason[:4] == np.where(tree.mask[:4], 1, 0)).all()
+    eq(tree.expansions.parent, [0, 0, 0, 1, 3, 2, 1, 3, 2])
+    eq(tree.expansions.action, [1, 2, 0, 0, 2, 4, 3, 0, 3])
+    eq(tree.rollouts.expansion, [0, 1, 2])
+    eq(tree.rollouts.action, [3, 4, 0])
+    assert (tree.simulations, tree.legal_calls) == (9, 3)
+    assert choose(tree, 0.7, rng) == 1
+
+
+def test_the_search_trace_is_read_from_the_level_trees():
+    """Level 1 of ``search`` is ``grow`` at s_t with (1 + simulations_per_legal) × n_legal simulations, then
+    ``choose``; its trace holds that tree's nodes, expansions and rollouts."""
+    tree, rng = _grow(Merge(), both_legal, 0, depth_limit=2, simulations=4, exploration=0.5)
+    res = search(Merge(), both_legal, np.random.default_rng(0), horizon=2, exploration=0.5, simulations_per_legal=1,
+                 scale=np.ones(2), rho=0.5, record_trace=True)  # fmt: skip
+    level = res.trace[0]
+    assert res.actions[0] == level.chosen_action == choose(tree, 0.5, rng)
+    assert [(n.node, n.depth) for n in level.nodes] == [(0, 0), (1, 1), (2, 2)]
+    np.testing.assert_array_equal(np.stack([n.features for n in level.nodes]), tree.features)
+    assert [(e.node, e.parent, e.action, e.transposed, e.reward) for e in level.expansions] == [
+        (1, 0, 1, False, 0.5), (1, 0, 0, True, 0.25), (2, 1, 0, False, 0.5), (2, 1, 1, True, 0.75)]  # fmt: skip
+    assert [len(r.features) for r in level.rollouts] == [2, 2, 1, 1]  # the expanded state, then each rollout step
+    assert [r.reward for r in level.rollouts] == [0.75, 0.75, 0.5, 0.75]  # the final reward backed up
+    np.testing.assert_array_equal(level.root_counts, tree.n[0])
+    np.testing.assert_array_equal(level.root_values, tree.root_values())
+    assert len(res.trace[1].expansions) == 2 and res.n_expanded == 4 + 2
+    assert res.legal_calls == (1 + 2) + (1 + 0)  # each level root's set, and level 1's tree asked twice
