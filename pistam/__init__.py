@@ -5,8 +5,12 @@ here (``__all__``) and loaded on first use, so that ``import pistam`` stays ligh
 
 - the world: ``HandoverEnv``, ``ACTION_NAMES``, ``FEATURE_NAMES``, ``action_index``, ``scripted_action``;
 - a run: ``Config``, ``reproduce`` (Algorithm 1 for both algorithms, tables, figures, ladder), ``run``;
-- the steps of Algorithm 1: ``initial_dataset`` (D0), ``fit_theta`` (Eq. 3), ``log_affordances`` and
-  ``legal_actions`` (Eq. 2), ``search`` (UCT, Eq. 1), ``aggregate`` (step 3), ``make_policy`` (π);
+- Algorithm 1 and its steps: ``algorithm_1``, ``improve`` (roll-in, searches, aggregation), ``fit_models``;
+  ``initial_dataset`` and ``config_dataset`` (D0), ``fit_theta`` (Eq. 3), ``log_affordances`` and
+  ``legal_actions`` (Eq. 2, reasons ``REASON_NAMES``), ``search_state`` and ``search`` (UCT, Eq. 1) with its
+  level trees ``Tree``, ``grow`` and ``choose``, ``SearchResult``, ``aggregate`` and ``aggregate_search``
+  (step 3), ``make_policy`` (π); every random stream from ``pistam.seeds`` (``search_rng``);
+- what a run leaves: ``RunResult``, ``results_markdown``; the observer protocol ``Observer`` and ``Watch``;
 - looking at it: ``affordance_heatmaps``, ``RerunObserver``; trials and the reference ladder are the modules
   ``pistam.evaluate`` and ``pistam.ladder`` (a submodule's name cannot also be a re-exported function: importing
   the submodule rebinds the package attribute).
@@ -34,12 +38,28 @@ _EXPORTS = {
     "Config": "pistam.config",
     "reproduce": "pistam.experiment",
     "run": "pistam.loop",
+    "algorithm_1": "pistam.loop",
+    "improve": "pistam.loop",
+    "fit_models": "pistam.loop",
+    "aggregate_search": "pistam.loop",
+    "RunResult": "pistam.experiment",
+    "results_markdown": "pistam.experiment",
     "initial_dataset": "pistam.datasets",
+    "config_dataset": "pistam.datasets",
+    "REASON_NAMES": "pistam.legal",
     "Theta": "pistam.sta",
     "fit_theta": "pistam.sta",
     "log_affordances": "pistam.sta",
     "legal_actions": "pistam.sta",
     "search": "pistam.uct",
+    "search_state": "pistam.searches",
+    "search_rng": "pistam.seeds",
+    "Tree": "pistam.tree",
+    "grow": "pistam.tree",
+    "choose": "pistam.tree",
+    "SearchResult": "pistam.trace",
+    "Observer": "pistam.events",
+    "Watch": "pistam.watch",
     "aggregate": "pistam.aggregation",
     "make_policy": "pistam.policy",
     "affordance_heatmaps": "pistam.heatmaps",

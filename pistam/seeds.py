@@ -17,6 +17,10 @@ run in any order, on any worker, and draw the same numbers.
 | a random walk to search from (benchmarks, tests) | ``walk_seed`` | ``searches.walk_starts`` |
 
 Evaluation trial k starts from Δ with seed ``config.trial_seed + k`` (``pistam.config``).
+
+Two overlaps, kept because every run's numbers come from them: a ``SeedSequence`` pads its entropy with zeros,
+so guided roll-in 0 draws the roll-in stream of its iteration (the two never serve in one iteration); and the
+search at t = 1 (t = 2) seeds its PCG64 from the same ``[seed, i, t]`` whose first word is π_i's (θ_i's) seed.
 """
 
 from __future__ import annotations

@@ -460,7 +460,7 @@ def test_a_single_legal_action_draws_nothing_and_grows_a_chain():
     rng = np.random.default_rng(8)
     before = rng.bit_generator.state
     res = search(GridWalk(goal=(9, 0)), only_plus_x, rng, horizon=3, scale=SCALE, rho=0.5, record_trace=True)
-    assert rng.bit_generator.state == before  # one option: no random draw (uct._pick)
+    assert rng.bit_generator.state == before  # one option: no random draw (tree.pick)
     assert res.actions.tolist() == [1, 1, 1]
     for level in res.trace:
         assert level.root_counts.tolist() == [0, 5, 0, 0, 0]  # every simulation passes the root (1 + 4) × 1
