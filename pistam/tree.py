@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -202,6 +203,18 @@ class _DepthIndex:
         self.size += 1
 
 
+class _Expanded(NamedTuple):
+    """One expansion step while the tree grows (a row of ``Expansions``)."""
+
+    parent: int
+    action: int
+    child: int
+    features: np.ndarray
+    reward: float
+    done: bool
+    transposed: bool
+
+
 class _Growth:
     """A tree while it grows: one row per node in each list, frozen into a ``Tree`` at the end."""
 
@@ -250,8 +263,8 @@ class _Growth:
         self.index[depth].add(node, x)
         return node
 
-    def expand(self, parent, a):
-        """Step legal ``a`` from the restored parent: (child id, x, reward, done, transposed)."""
+    def expand(self, parent: int, a: int) -> _Expanded:
+        """Step legal ``a`` from the restored parent; the step is recorded and returned."""
         reason = int(self.legal[parent].reason[a])
         if reason not in (REASON_AFFORDANCE, REASON_RANDOM, REASON_ALL):
             raise ValueError(
@@ -269,10 +282,10 @@ class _Growth:
             child = self.add(self.sim.get_state(), parent, x, rew, dn, legal)
         self.children[parent][a] = child
         self.unexpanded[parent].remove(a)
-        self.exp.append((parent, a, child, x.copy(), rew, dn, transposed))
-        return child, x, rew, dn, transposed
+        self.exp.append(_Expanded(parent, a, child, x.copy(), rew, dn, transposed))
+        return self.exp[-1]
 
-    def rollout(self, node, x, dn, transposed):
+    def rollout(self, expanded: _Expanded) -> list[float]:
         """Actions from the simulator's state to the depth limit; returns the reward of every step.
 
         Uniformly random legal actions (the paper's rollout), or ``rollout_fn(x)`` at each state when
@@ -281,8 +294,8 @@ class _Growth:
         that node (a new node); otherwise ``legal_fn`` is asked.
         """
         rewards: list[float] = []
-        depth, expansion = self.depth[node], len(self.exp) - 1
-        legal = None if transposed else self.legal[node]
+        x, dn, depth, expansion = expanded.features, expanded.done, self.depth[expanded.child], len(self.exp) - 1
+        legal = None if expanded.transposed else self.legal[expanded.child]
         while not dn and depth < self.depth_limit:
             if self.rollout_fn is not None:
                 a, mask = int(self.rollout_fn(x)), None
@@ -331,9 +344,9 @@ class _Growth:
                 a = pick(self.rng, self.unexpanded[node])
                 self.sim.set_state(self.snap[node])
                 path.append((node, a))
-                child, x, rew, dn, transposed = self.expand(node, a)
-                rewards.append(rew)
-                rewards += self.rollout(child, x, dn, transposed)
+                expanded = self.expand(node, a)
+                rewards.append(expanded.reward)
+                rewards += self.rollout(expanded)
                 break
             if self.legal_idx[node].size == 0:
                 break
@@ -348,7 +361,7 @@ class _Growth:
         a, d = self.n_actions, self.x[0].shape[0]
         masks = [np.zeros(a, dtype=bool) if g is None else np.asarray(g.mask, dtype=bool) for g in self.legal]
         reasons = [np.zeros(a, dtype=np.int8) if g is None else np.asarray(g.reason, dtype=np.int8) for g in self.legal]
-        exp = list(zip(*self.exp, strict=True)) if self.exp else [()] * 7
+        exp = list(zip(*self.exp, strict=True)) if self.exp else [()] * len(_Expanded._fields)
         steps = list(zip(*self.steps, strict=True)) if self.steps else [()] * 5
         return Tree(
             depth_limit=self.depth_limit,
