@@ -695,6 +695,15 @@ def test_the_config_s_physics_reaches_the_env_and_its_defaults_are_the_env_s():
         Config(physics_timestep=0.05)
 
 
+def test_the_searches_env_is_built_per_physics_setting():
+    from pistam.searches import search_env
+
+    earlier = Config(physics_timestep=0.002, physics_substeps=50)
+    assert search_env(Config()) is search_env(Config())
+    assert (search_env(earlier).n_substeps, search_env(earlier).model.opt.timestep) == (50, 0.002)
+    assert (search_env(Config()).n_substeps, search_env(Config()).model.opt.timestep) == (25, 0.004)
+
+
 def test_the_scripted_handover_is_the_same_with_4_ms_steps():
     """Physics per action at 4 ms × 25 instead of 2 ms × 50: the scripted controller's episodes end alike."""
     ends = []
