@@ -27,10 +27,11 @@ from pistam.datasets import config_dataset
 from pistam.env import ACTION_NAMES, HandoverEnv
 from pistam.figures import figure_heatmaps
 from pistam.heatmaps import affordance_heatmaps, phi
+from pistam.legal import REASON_NAMES
 from pistam.loop import fit_models
 from pistam.record import record_model, show_inline
 from pistam.record_blueprint import layout
-from pistam.sta import REASON_NAMES, legal_actions, log_affordances
+from pistam.sta import legal_actions, log_affordances
 
 config = Config.quick(seed=SEED) if FAST else Config(seed=SEED)
 env = HandoverEnv()

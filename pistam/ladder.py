@@ -32,6 +32,7 @@ from pistam.env.simulator import HandoverSimulator
 from pistam.evaluate import Trial, greedy, run_trial
 from pistam.parallel import engine
 from pistam.policy import load
+from pistam.seeds import ladder_rng
 from pistam.sta import Theta
 
 REFERENCES = ("random", "stand_still", "scripted", "uct", "uct_theta")
@@ -53,7 +54,7 @@ loop's searches (iterations 1…N)."""
 def _controller(name: str, config: Config, env, trial: int, *, theta: Theta | None, policy_path: Path | None):
     """The act(features) → action function of one controller for one trial."""
     if name == "random":
-        rng = np.random.default_rng(np.random.SeedSequence([config.seed, config.trial_seed + trial, 0x7A1]))
+        rng = ladder_rng(config.seed, config.trial_seed + trial)
         return lambda features: int(rng.integers(N_ACTIONS))
     if name == "stand_still":
         return lambda features: NULL_ACTION

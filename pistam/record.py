@@ -37,7 +37,7 @@ that ``rerun rrd compare`` finds equal.
 One **mask** is one tree node with a legal set: every ``NodeRecord`` whose ``legal`` is not None in every level's
 trace of every search (leaves, ``done`` or at the depth limit, have none). A row of ``search/masks`` holds
 ``log_f`` (27 floats, log f_a(s)), ``log_threshold`` (log λ of Eq. 2), ``legal`` (27 bools), ``reason`` (27
-codes of ``pistam.sta.REASON_NAMES``), ``node_id`` and ``depth`` in its level's tree; the action and reason names
+codes of ``pistam.legal.REASON_NAMES``), ``node_id`` and ``depth`` in its level's tree; the action and reason names
 are static components of ``search/masks`` (``action_names``, ``reason_names``). Positions of search states are
 ``ball + (base_x, base_y)`` in the world, the ball taken where it is in the loop's environment at that search.
 """
@@ -60,6 +60,7 @@ import rerun as rr
 from pistam.env import ACTION_NAMES
 from pistam.env.features import CAMERAS
 from pistam.events import Observer
+from pistam.legal import REASON_NAMES
 from pistam.record_blueprint import default_blueprint
 from pistam.record_heatmaps import log_heatmaps
 from pistam.record_io import merge_recordings, read_entities, show_inline
@@ -73,7 +74,6 @@ from pistam.record_scene import (
 )
 from pistam.record_search import log_search
 from pistam.record_trials import log_trial, sequence_column, trial_indexes
-from pistam.sta import REASON_NAMES
 
 if TYPE_CHECKING:
     from pistam.env import HandoverEnv

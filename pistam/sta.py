@@ -33,13 +33,8 @@ import numpy as np
 
 from pistam.artifacts import read_npz, save_npz_atomic
 from pistam.encoding import bernoulli_log_likelihood, bernoulli_log_p, split
+from pistam.legal import REASON_AFFORDANCE, REASON_ALL, REASON_RANDOM
 from pistam.mixture import _Prepared, fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
-
-REASON_NONE = 0
-REASON_AFFORDANCE = 1
-REASON_RANDOM = 2
-REASON_ALL = 3
-REASON_NAMES = ("none", "affordance", "random", "all")
 
 _LOG_2 = float(np.log(2.0))
 _ARRAY_KEYS = ("weights", "means", "precisions_cholesky", "n_components", "n_samples", "shift", "scale")

@@ -48,10 +48,8 @@ __all__ = [  # the world's names, importable from here as before they had module
 
 SCENE_XML = Path(__file__).parent / "assets" / "scene.xml"
 PHYSICS = {"timestep": 0.004, "n_substeps": 25}
-"""The default physics of one action: ``n_substeps`` MuJoCo steps of ``timestep`` seconds (0.1 s). The
-earlier 2 ms × 50 (``HandoverEnv(timestep=0.002, n_substeps=50)``) costs twice the physics seconds per action
-for the same behaviour: every world test passes with both, and the scripted controller's trials are step for
-step the same (``benchmarks/bench_physics.py``)."""
+"""One action: ``n_substeps`` MuJoCo steps of ``timestep`` s (0.1 s); 2 ms × 50, the earlier setting, behaves
+the same for twice the physics seconds (``benchmarks/bench_physics.py``)."""
 TIMESTEP_RANGE = (1e-4, 0.01)
 """Accepted ``timestep`` values (s): the implicit integrator of the scene is stable up to 10 ms."""
 BALL_HOME = np.array([0.0, 0.0, 0.56])
@@ -64,6 +62,20 @@ ARM_HOME = {
 OBS_BOUND = 4.0
 """Every feature lies in ±OBS_BOUND: positions within the 1.5 m workspace, angles within ±π, image
 coordinates within ±2, bits in {0, 1}."""
+
+
+def _check_arguments(render_mode, max_steps, n_substeps, timestep, presentation, reward_weights) -> None:
+    """Raise one ValueError naming the first bad ``HandoverEnv`` argument."""
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    if max_steps < 1 or n_substeps < 1:
+        raise ValueError(f"max_steps and n_substeps must be >= 1, got {max_steps}, {n_substeps}")
+    if not (isinstance(timestep, int | float) and TIMESTEP_RANGE[0] <= timestep <= TIMESTEP_RANGE[1]):
+        raise ValueError(f"timestep must be a number of seconds in {list(TIMESTEP_RANGE)}, got {timestep!r}")
+    if presentation is not None and not isinstance(presentation, Presentation):
+        raise ValueError(f"presentation must be a Presentation, got {presentation!r}")
+    if reward_weights is not None and not isinstance(reward_weights, RewardWeights):
+        raise ValueError(f"reward_weights must be a RewardWeights, got {reward_weights!r}")
 
 
 class HandoverEnv(gym.Env):
@@ -100,16 +112,7 @@ class HandoverEnv(gym.Env):
         reward_weights: RewardWeights | None = None,
         render_size: tuple[int, int] = (240, 320),
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if max_steps < 1 or n_substeps < 1:
-            raise ValueError(f"max_steps and n_substeps must be >= 1, got {max_steps}, {n_substeps}")
-        if not (isinstance(timestep, int | float) and TIMESTEP_RANGE[0] <= timestep <= TIMESTEP_RANGE[1]):
-            raise ValueError(f"timestep must be a number of seconds in {list(TIMESTEP_RANGE)}, got {timestep!r}")
-        if presentation is not None and not isinstance(presentation, Presentation):
-            raise ValueError(f"presentation must be a Presentation, got {presentation!r}")
-        if reward_weights is not None and not isinstance(reward_weights, RewardWeights):
-            raise ValueError(f"reward_weights must be a RewardWeights, got {reward_weights!r}")
+        _check_arguments(render_mode, max_steps, n_substeps, timestep, presentation, reward_weights)
         self.presentation = presentation or Presentation()
         self.reward_weights = reward_weights or RewardWeights()
         self.render_mode = render_mode
