@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from sklearn.mixture import GaussianMixture
 
-from pistam import legal, sta
+from pistam import legal as codes
+from pistam import sta
 
 A_NAMES = ("forward", "left", "grasp", "unused")
 F_NAMES = ("base_x", "base_y", "hand_closed", "attention")
@@ -185,7 +186,7 @@ def test_lambda_rule_exactly_half_the_max():
     np.testing.assert_array_equal(legal.mask, [True, True, False, False, False])
     assert legal.log_threshold == pytest.approx(np.log(0.5))
     np.testing.assert_array_equal(legal.legal_indices, [0, 1])
-    assert [legal.REASON_NAMES[r] for r in legal.reason] == ["affordance"] * 2 + ["none"] * 3
+    assert [codes.REASON_NAMES[r] for r in legal.reason] == ["affordance"] * 2 + ["none"] * 3
 
 
 def test_top_k_lowers_lambda_to_the_kth_largest_affordance():
@@ -196,7 +197,7 @@ def test_top_k_lowers_lambda_to_the_kth_largest_affordance():
     three = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=3)
     np.testing.assert_array_equal(three.legal_indices, [0, 1, 6])
     assert three.log_threshold == np.nextafter(-1.0, -np.inf)  # f_a > λ exactly for the three
-    assert set(three.reason[three.mask]) == {legal.REASON_AFFORDANCE}
+    assert set(three.reason[three.mask]) == {codes.REASON_AFFORDANCE}
     tie = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=4)  # the 4th value, -3, is shared by two actions
     np.testing.assert_array_equal(tie.legal_indices, [0, 1, 3, 5, 6])
     one = sta.legal_actions(log_f, epsilon=0.0, rng=rng, top=1)  # Eq. 2's set already holds the top one
@@ -243,13 +244,13 @@ def test_same_seed_same_mask_and_stream_independent_of_mask():
 def test_all_inactive_still_yields_one_random_legal_action():
     legal = sta.legal_actions(np.full(5, -np.inf), epsilon=0.0, rng=np.random.default_rng(1))
     assert legal.mask.sum() == 1
-    assert legal.reason[legal.mask][0] == legal.REASON_RANDOM
+    assert legal.reason[legal.mask][0] == codes.REASON_RANDOM
     assert legal.log_threshold == -np.inf
 
 
 def test_all_legal_baseline():
     legal = sta.all_legal(4)
-    assert legal.mask.all() and np.all(legal.reason == legal.REASON_ALL)
+    assert legal.mask.all() and np.all(legal.reason == codes.REASON_ALL)
     assert np.all(np.isfinite(legal.log_f))
 
 
@@ -656,7 +657,7 @@ def test_legal_actions_accepts_the_boundaries_and_reports_reasons_as_int8():
     assert legal.log_f.dtype == np.float64 and legal.log_f.tolist() == [0.0, -1.0]
     assert sta.legal_actions([0.0, -1.0], epsilon=1.0, rng=rng, top=0).mask.all()
     none_drawn = sta.legal_actions([0.0, -5.0, -6.0], epsilon=0.0, rng=np.random.default_rng(0))
-    np.testing.assert_array_equal(none_drawn.reason, [legal.REASON_AFFORDANCE, legal.REASON_NONE, legal.REASON_NONE])
+    np.testing.assert_array_equal(none_drawn.reason, [codes.REASON_AFFORDANCE, codes.REASON_NONE, codes.REASON_NONE])
     assert none_drawn.log_threshold == -np.log(2.0)
 
 
@@ -674,7 +675,7 @@ def test_the_fallback_action_is_drawn_with_rng_integers_after_the_epsilon_draws(
     legal = sta.legal_actions(np.full(6, -np.inf), epsilon=0.0, rng=rng)
     replay.random(6)
     np.testing.assert_array_equal(legal.legal_indices, [replay.integers(6)])
-    np.testing.assert_array_equal(legal.reason, np.where(legal.mask, legal.REASON_RANDOM, legal.REASON_NONE))
+    np.testing.assert_array_equal(legal.reason, np.where(legal.mask, codes.REASON_RANDOM, codes.REASON_NONE))
     assert rng.random() == replay.random()
 
 
@@ -686,7 +687,7 @@ def test_the_epsilon_draw_is_one_uniform_per_action():
     drawn[0] = False
     np.testing.assert_array_equal(legal.mask, drawn | (np.arange(8) == 0))
     np.testing.assert_array_equal(
-        legal.reason, np.where(drawn, legal.REASON_RANDOM, legal.REASON_NONE) + (np.arange(8) == 0)
+        legal.reason, np.where(drawn, codes.REASON_RANDOM, codes.REASON_NONE) + (np.arange(8) == 0)
     )
     assert 0 < drawn.sum() < 7
 
