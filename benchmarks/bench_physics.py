@@ -3,10 +3,11 @@
     python benchmarks/bench_physics.py [--actions 2000]
 
 One action simulates 0.1 s. First the profile of one ``mj_step`` of the scene, from the same model with a
-part of the pipeline switched off (``mjDSBL_CONTACT``: collision detection and contacts; ``mjDSBL_CONSTRAINT``:
-every constraint, i.e. joint limits, the grip welds and contacts), then raw physics per action
-(``mj_step × n_substeps`` from the same states) at the earlier (2 ms × 50) and the current physics
-(4 ms × 25), side by side, and the scripted controller's trials under each (the world must behave alike).
+part of the pipeline switched off (``mjDSBL_CONTACT``: collision detection and contacts;
+``mjDSBL_CONSTRAINT``: every constraint, i.e. joint limits, the grip welds and contacts), then raw physics
+per action (``mj_step × n_substeps`` from the same state) at the earlier (2 ms × 50) and the current physics
+(4 ms × 25), side by side, each the fastest of five interleaved passes, and the scripted controller's
+trials under each (the world must behave alike).
 The last line is the ratio of physics seconds per action, earlier / current.
 """
 
@@ -23,6 +24,7 @@ from pistam.env import HandoverEnv
 from pistam.env.scripted import scripted_action
 from pistam.evaluate import evaluate
 
+REPEATS = 5
 SETTINGS = {"earlier (2 ms × 50)": (0.002, 50), "current (4 ms × 25)": (0.004, 25)}
 
 
@@ -45,24 +47,32 @@ def main() -> None:
     env = HandoverEnv()
     env.reset(seed=0)
     model, start = env.model, env.data
-    whole = _seconds_per_step(model, start, 20 * args.actions)
-    print(f"one mj_step of {model.opt.timestep * 1e3:g} ms: {whole * 1e6:.2f} µs")
-    for name, flag in (
-        ("contacts", mujoco.mjtDisableBit.mjDSBL_CONTACT),
-        ("constraints", mujoco.mjtDisableBit.mjDSBL_CONSTRAINT),
-    ):
-        flags = model.opt.disableflags
-        model.opt.disableflags = flags | int(flag)
-        without = _seconds_per_step(model, start, 20 * args.actions)
-        model.opt.disableflags = flags
-        print(f"  {name}: {100 * (1 - without / whole):.0f} % of it ({without * 1e6:.2f} µs without)")
+    flags = model.opt.disableflags
+    parts = {"all": 0, "contacts": int(mujoco.mjtDisableBit.mjDSBL_CONTACT)}
+    parts["constraints"] = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    best = dict.fromkeys(parts, np.inf)
+    for _ in range(REPEATS):  # interleaved, the fastest of each: the machine's noise is one-sided
+        for name, flag in parts.items():
+            model.opt.disableflags = flags | flag
+            best[name] = min(best[name], _seconds_per_step(model, start, 5 * args.actions))
+    model.opt.disableflags = flags
+    print(f"one mj_step of {model.opt.timestep * 1e3:g} ms: {best['all'] * 1e6:.2f} µs")
+    for name in ("contacts", "constraints"):
+        share = 100 * (1 - best[name] / best["all"])
+        print(f"  {name}: {share:.0f} % of it ({best[name] * 1e6:.2f} µs without)")
     env.close()
 
-    per_action = {}
-    for label, (timestep, substeps) in SETTINGS.items():
-        env = config.replace(physics_timestep=timestep, physics_substeps=substeps).make_env()
+    envs = {
+        label: config.replace(physics_timestep=t, physics_substeps=n).make_env() for label, (t, n) in SETTINGS.items()
+    }
+    per_action = dict.fromkeys(envs, np.inf)
+    for env in envs.values():
         env.reset(seed=0)
-        per_action[label] = _seconds_per_step(env.model, env.data, args.actions, nstep=substeps)
+    for _ in range(REPEATS):
+        for label, env in envs.items():
+            seconds = _seconds_per_step(env.model, env.data, args.actions // REPEATS, nstep=env.n_substeps)
+            per_action[label] = min(per_action[label], seconds)
+    for label, env in envs.items():
         trials = evaluate(env, scripted_action, seeds=seeds, steps=config.trial_steps)
         rewards = [t.mean_reward for t in trials]
         print(
