@@ -802,3 +802,62 @@ def test_the_search_trace_is_read_from_the_level_trees():
     np.testing.assert_array_equal(level.root_values, tree.root_values())
     assert len(res.trace[1].expansions) == 2 and res.n_expanded == 4 + 2
     assert res.legal_calls == (1 + 2) + (1 + 0)  # each level root's set, and level 1's tree asked twice
+
+
+def _assert_layout(tree, a: int, d: int) -> None:
+    """Every array of a Tree has the documented dtype and shape (values alone compare equal across dtypes)."""
+    n, e, s = len(tree.parent), len(tree.expansions.parent), len(tree.rollouts.expansion)
+    layout = {
+        "n": (np.int64, (n, a)),
+        "children": (np.int64, (n, a)),
+        "parent": (np.int64, (n,)),
+        "depth": (np.int64, (n,)),
+        "reward": (np.float64, (n,)),
+        "done": (np.bool_, (n,)),
+        "mask": (np.bool_, (n, a)),
+        "reason": (np.int8, (n, a)),
+        "features": (np.float64, (n, d)),
+    }
+    for name, (dtype, shape) in layout.items():
+        value = getattr(tree, name)
+        assert (value.dtype, value.shape) == (np.dtype(dtype), shape), name
+    assert tree.w.shape == tree.best.shape == (n, a) and len(tree.legal) == n
+    for part, fields in (
+        (tree.expansions, {"parent": np.int64, "action": np.int64, "child": np.int64, "reward": np.float64,
+                           "done": np.bool_, "transposed": np.bool_}),
+        (tree.rollouts, {"expansion": np.int64, "action": np.int64, "reward": np.float64}),
+    ):  # fmt: skip
+        rows = e if part is tree.expansions else s
+        for name, dtype in fields.items():
+            value = getattr(part, name)
+            assert (value.dtype, value.shape) == (np.dtype(dtype), (rows,)), name
+        assert part.features.dtype == np.float64 and part.features.shape == (rows, d)
+    assert tree.rollouts.mask.dtype == np.bool_ and tree.rollouts.mask.shape == (s, a)
+
+
+def test_every_tree_array_has_its_documented_dtype_and_shape():
+    cases = [
+        (Merge(), both_legal, dict(depth_limit=2, simulations=4, exploration=0.5)),
+        (TwoStep(), both_legal, dict(depth_limit=2, simulations=6, exploration=0.5)),
+        (GridWalk(goal=(2, 1)), pattern_legal, dict(depth_limit=2, simulations=9, exploration=0.7, backup="mean")),
+        (
+            GridWalk(goal=(1, 0), terminal=[(1, 0), (-1, 0)]),
+            all_legal,
+            dict(depth_limit=3, simulations=12, exploration=0.5),
+        ),
+    ]
+    for sim, legal_fn, kw in cases:
+        tree, _ = _grow(sim, legal_fn, 0, **kw)
+        _assert_layout(tree, sim.n_actions, len(sim.features()))
+
+
+def test_the_tree_marks_terminal_nodes_and_their_expansions_done():
+    sim = GridWalk(goal=(1, 0), terminal=[(1, 0), (-1, 0)])
+    tree, _ = _grow(sim, all_legal, 0, depth_limit=3, simulations=12, exploration=0.5)
+    terminal = np.array([tuple(f) in sim.terminal for f in tree.features])
+    assert terminal.any()
+    np.testing.assert_array_equal(tree.done, terminal)
+    assert not tree.mask[terminal].any() and (tree.n[terminal] == 0).all()  # a done node is a leaf
+    e = tree.expansions
+    np.testing.assert_array_equal(e.done, [tuple(f) in sim.terminal for f in e.features])
+    np.testing.assert_array_equal(e.done, tree.done[e.child])
