@@ -861,3 +861,33 @@ def test_the_tree_marks_terminal_nodes_and_their_expansions_done():
     e = tree.expansions
     np.testing.assert_array_equal(e.done, [tuple(f) in sim.terminal for f in e.features])
     np.testing.assert_array_equal(e.done, tree.done[e.child])
+
+
+def test_grow_and_choose_default_to_the_paper_s_final_back_up_averaged_values_and_no_tolerance():
+    def tree_of(**kw):
+        return _grow(GridWalk(goal=(2, 1)), pattern_legal, 1, depth_limit=2, simulations=9, exploration=0.7, **kw)[0]
+
+    default, explicit = tree_of(), tree_of(backup="final", value="average")
+    for name in ("n", "w", "best", "children", "features"):
+        np.testing.assert_array_equal(getattr(default, name), getattr(explicit, name))
+    assert not np.array_equal(default.w, tree_of(backup="mean").w)  # the default is not "mean"
+    prefer = lambda x: np.arange(5.0)  # noqa: E731 — prefers the highest action index
+    rng = np.random.default_rng(0)
+    best = choose(default, 0.0, rng, value="best")
+    assert choose(default, 0.0, rng, value="best", prefer=prefer) == best  # tolerance 0: whatever π prefers
+    assert choose(default, 0.0, rng, value="best", prefer=prefer, tolerance=1.0) != best  # the check can fail
+
+
+def test_checked_legal_refuses_a_bool_mask_of_the_wrong_length():
+    from pistam.tree import checked_legal
+
+    with pytest.raises(ValueError, match=r"mask of shape \(5,\) bool, got \(4,\) bool"):
+        checked_legal(lambda x: legal_from(np.ones(4, dtype=bool), 3), np.zeros(2), 5)
+
+
+def test_pick_of_one_option_draws_nothing():
+    from pistam.tree import pick
+
+    rng, fresh = np.random.default_rng(3), np.random.default_rng(3)
+    assert pick(rng, [7]) == 7
+    assert rng.random() == fresh.random()
