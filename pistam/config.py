@@ -245,15 +245,20 @@ class Config:
         settings.update(overrides)
         return cls(**settings)
 
+    @property
+    def world(self) -> tuple[int, float, float, int]:
+        """The fields ``make_env`` builds the world from: (max_steps, present_reach, physics_timestep,
+        physics_substeps). Configs equal in these make the same world (a cache key for envs)."""
+        return (self.max_steps, self.present_reach, self.physics_timestep, self.physics_substeps)
+
     def make_env(self, **kwargs: Any):
-        """The handover world this config describes (its step limit and the human's presentation)."""
+        """The handover world this config describes (``world``: its step limit, the human's presentation, the
+        physics of a step)."""
         from pistam.env import HandoverEnv, Presentation
 
+        max_steps, reach, timestep, substeps = self.world
         settings = dict(
-            max_steps=self.max_steps,
-            presentation=Presentation(reach=self.present_reach),
-            timestep=self.physics_timestep,
-            n_substeps=self.physics_substeps,
+            max_steps=max_steps, presentation=Presentation(reach=reach), timestep=timestep, n_substeps=substeps
         )
         return HandoverEnv(**{**settings, **kwargs})
 

@@ -144,10 +144,9 @@ _ENVS: dict[tuple, HandoverEnv] = {}
 
 def search_env(config: Config) -> HandoverEnv:
     """This process's env for searches (built once per world setting, reused by every task)."""
-    key = (config.max_steps, config.present_reach, config.physics_timestep, config.physics_substeps)
-    if key not in _ENVS:
-        _ENVS[key] = config.make_env()
-    return _ENVS[key]
+    if config.world not in _ENVS:
+        _ENVS[config.world] = config.make_env()
+    return _ENVS[config.world]
 
 
 def _search_chunk(task: SearchTask, starts: list) -> list[SearchResult]:

@@ -700,6 +700,7 @@ def test_the_searches_env_is_built_per_physics_setting():
 
     earlier = Config(physics_timestep=0.002, physics_substeps=50)
     assert search_env(Config()) is search_env(Config())
+    assert search_env(Config(present_reach=0.0)).presentation.reach == 0.0  # every world field counts
     assert (search_env(earlier).n_substeps, search_env(earlier).model.opt.timestep) == (50, 0.002)
     assert (search_env(Config()).n_substeps, search_env(Config()).model.opt.timestep) == (25, 0.004)
 
