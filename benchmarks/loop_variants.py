@@ -79,6 +79,8 @@ VARIANTS: dict[str, dict] = {
     "top6-hgb": dict(afforded_top=6, epsilon=0.1, policy="hist_gradient_boosting"),
     "top6-decay-hgb": dict(afforded_top=6, epsilon_schedule="decay", policy="hist_gradient_boosting"),
     "decay-hgb": dict(epsilon_schedule="decay", policy="hist_gradient_boosting"),
+    "decay-active": dict(epsilon_schedule="decay-active"),
+    "decay-active-hgb": dict(epsilon_schedule="decay-active", policy="hist_gradient_boosting"),
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
     "joint-hgb": dict(affordance="joint", policy="hist_gradient_boosting"),

@@ -19,7 +19,7 @@ ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
 AFFORDANCES = ("likelihood", "joint")
-EPSILON_SCHEDULES = ("constant", "decay")
+EPSILON_SCHEDULES = ("constant", "decay", "decay-active")
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,10 @@ class Config:
     iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
     when the number of iterations increases": explore first, then follow θ more as it is learnt). Decay is
     the default together with ``afforded_top`` (measured there); alone it does not help (gradient boosting as
-    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε)."""
+    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε). "decay-active" decays ε
+    only for the actions θ_{i-1} has a mixture for; an action θ has no data of (no search has chosen it yet,
+    with ``theta_data`` "searched") keeps ε, since θ's confidence in it has not grown
+    (``pistam.loop.epsilon_inactive_at``)."""
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3

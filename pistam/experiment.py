@@ -261,9 +261,10 @@ def _write_results(config: Config, out_dir: Path, runs: dict, figures: bool, lad
     statement_rows = None
     if "pistam" in runs:
         from pistam.env import ACTION_NAMES
-        from pistam.heatmaps import affordance_heatmaps, paper_statements
+        from pistam.heatmaps import affordance_heatmaps, paper_statements, world_gains
 
-        statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES)
+        world = world_gains(config.make_env())
+        statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES, world)
         artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
     table = None
     if ladder:
@@ -367,10 +368,17 @@ def _iterations_markdown(out_dir: Path) -> str:
 
 
 def _statements_markdown(statements: pd.DataFrame) -> str:
-    """The paper's heat-map statements on θ_N of π-STAM and the cells where each holds."""
-    rows = ["| heat-map statement (θ_N of π-STAM) | action | cells where it holds |", "|---|---|---|"]
+    """The paper's heat-map statements on θ_N of π-STAM and the cells where each holds; with the world's own
+    answer (``pistam.heatmaps.world_gains``) when the table has it."""
+    world = "world_cells" in statements
+    header = "| heat-map statement (θ_N of π-STAM) | action | cells where it holds |"
+    rows = [header + (" true of the world (one step) | θ holds it there |" if world else ""), "|---|---|---|"]
+    rows[1] += "---|---|" if world else ""
     for r in statements.itertuples():
-        rows.append(f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |")
+        line = f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |"
+        if world:
+            line += f" {r.world_cells}/{r.cells} | {r.holds_where_world}/{r.world_cells} |"
+        rows.append(line)
     return "\n".join(rows)
 
 

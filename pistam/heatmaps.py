@@ -27,7 +27,8 @@ import numpy as np
 
 from pistam.config import Config
 from pistam.datasets import config_dataset
-from pistam.env import HandoverEnv, HandoverSnapshot
+from pistam.env import N_ACTIONS, NULL_ACTION, HandoverEnv, HandoverSnapshot
+from pistam.env.start import RESET_RANGES
 from pistam.loop import fit_models
 from pistam.sta import Theta, log_affordances
 
@@ -265,6 +266,57 @@ def afforded_cells(maps: Sequence[HeatMap]) -> np.ndarray:
     return stack >= best - np.log(2.0)
 
 
+# ----------------------------------------------------------------------------- the world's own answer
+
+
+@dataclass(frozen=True, eq=False)
+class WorldGains:
+    """What one step of each action earns at the reference robot of each cell, measured in the world itself.
+
+    ``gains (A, ny, nx)``: R after one step of the action minus R after one step of the null action, from the
+    reference state (``REFERENCE_START`` with eye contact) with the base at the cell; NaN where the world
+    cannot start (``valid`` False: less than 5 cm in front of the ball, ``RESET_RANGES``). ``x (nx,)``,
+    ``y (ny,)`` as in ``HeatMap``.
+    """
+
+    gains: np.ndarray
+    valid: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+    @property
+    def afforded(self) -> np.ndarray:
+        """``(A, ny, nx)`` bool, the world's analogue of Eq. 2: an action pays (gain > 0) and earns at least
+        half the best action's gain in the cell; False where ``valid`` is False."""
+        g = np.where(self.valid, self.gains, -np.inf)
+        best = np.max(g, axis=0)
+        return self.valid & (g > 0) & (g >= 0.5 * best)
+
+
+def world_gains(
+    env: HandoverEnv, *, extent=HEATMAP_EXTENT, cell: float = HEATMAP_CELL, attention: bool = True
+) -> WorldGains:
+    """``WorldGains`` over the cells of ``extent``: every action stepped once from the reference robot moved to
+    each cell (the env is reset at each cell and left in the last cell's state)."""
+    x, y = grid_centres(extent, cell)
+    lo, hi = RESET_RANGES["distance"]
+    lateral = RESET_RANGES["lateral"]
+    gains = np.full((N_ACTIONS, len(y), len(x)), np.nan)
+    for i, yi in enumerate(y):
+        for j, xj in enumerate(x):
+            if not (lo <= -xj <= hi and lateral[0] <= yi <= lateral[1]):
+                continue
+            options = {**REFERENCE_START, "distance": float(-xj), "lateral": float(yi), "attention": attention}
+            env.reset(seed=0, options=options)
+            start = env.get_state()
+            rewards = np.empty(N_ACTIONS)
+            for a in range(N_ACTIONS):
+                env.set_state(start)
+                rewards[a] = env.step(a)[1]
+            gains[:, i, j] = rewards - rewards[NULL_ACTION]
+    return WorldGains(gains, ~np.isnan(gains[0]), x, y)
+
+
 # ----------------------------------------------------------------------------- the paper's statements
 
 
@@ -296,7 +348,7 @@ def statement_regions(gx: np.ndarray, gy: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def paper_statements(maps: list[HeatMap], action_names) -> list[dict]:
+def paper_statements(maps: list[HeatMap], action_names, world: WorldGains | None = None) -> list[dict]:
     """The three heat-map statements of paper Sec. V-B, as fractions of 5 cm cells where each holds.
 
     "Afforded" is ``afforded_cells`` (Eq. 2's λ per cell):
@@ -307,24 +359,31 @@ def paper_statements(maps: list[HeatMap], action_names) -> list[dict]:
        in front of it (x ≤ −15 cm);
     3. ``head_up_close``: H-U is afforded within ``REACH_DISTANCE`` + 5 cm in front of the ball.
 
-    Returns one dict per statement: statement, action, cells, holds (cells where it holds), fraction.
+    Returns one dict per statement: statement, action, cells, holds (cells where it holds), fraction. With
+    ``world`` (``world_gains`` on the same grid), also ``world_cells``, the region's cells where the statement
+    is true of the world itself (``WorldGains.afforded``), and ``holds_where_world``, those of them where θ
+    holds it: a statement can only be learnt where the world makes it true.
     """
     afforded = afforded_cells(maps)
     regions = statement_regions(*np.meshgrid(maps[0].x, maps[0].y))
     index = {name: k for k, name in enumerate(action_names)}
+    if world is not None and not (np.array_equal(world.x, maps[0].x) and np.array_equal(world.y, maps[0].y)):
+        raise ValueError("world gains and heat-maps must be on the same grid of cells")
     rows = []
     for name, action, wanted in STATEMENTS:
-        region = regions[name]
-        holds = afforded[index[action]][region] == wanted
-        rows.append(
-            dict(
-                statement=name,
-                action=action,
-                cells=int(region.sum()),
-                holds=int(holds.sum()),
-                fraction=float(holds.mean()),
-            )
+        region, a = regions[name], index[action]
+        holds = afforded[a] == wanted
+        row = dict(
+            statement=name,
+            action=action,
+            cells=int(region.sum()),
+            holds=int(holds[region].sum()),
+            fraction=float(holds[region].mean()),
         )
+        if world is not None:
+            true_of_world = region & world.valid & (world.afforded[a] == wanted)
+            row.update(world_cells=int(true_of_world.sum()), holds_where_world=int(holds[true_of_world].sum()))
+        rows.append(row)
     return rows
 
 

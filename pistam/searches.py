@@ -33,18 +33,36 @@ def epsilon_at(config: Config, iteration: int) -> float:
     return config.epsilon if config.epsilon_schedule == "constant" else config.epsilon / iteration
 
 
+def epsilon_inactive_at(config: Config) -> float | None:
+    """ε for the actions θ has no mixture for (f_a = 0): ε itself under "decay-active", else None (the
+    iteration's ε, as for every other action)."""
+    return config.epsilon if config.epsilon_schedule == "decay-active" else None
+
+
 def legal_function(
-    algorithm: str, theta: Theta | None, *, epsilon: float, rng: np.random.Generator, top: int = 0
+    algorithm: str,
+    theta: Theta | None,
+    *,
+    epsilon: float,
+    rng: np.random.Generator,
+    top: int = 0,
+    epsilon_inactive: float | None = None,
 ) -> LegalFn:
     """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM (at least the ``top`` most afforded
-    actions legal by affordance when ``top`` > 0), all 27 for the baseline."""
+    actions legal by affordance when ``top`` > 0; ``epsilon_inactive`` for the actions θ has no mixture for,
+    when given), all 27 for the baseline."""
     if algorithm == "baseline":
         everyone = all_legal(N_ACTIONS)
         return lambda features: everyone
     if algorithm != "pistam":
         raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     return lambda features: legal_actions(
-        log_affordances(theta, features), epsilon=epsilon, rng=rng, n_actions=N_ACTIONS, top=top
+        log_affordances(theta, features),
+        epsilon=epsilon,
+        rng=rng,
+        n_actions=N_ACTIONS,
+        top=top,
+        epsilon_inactive=epsilon_inactive,
     )
 
 
@@ -94,7 +112,14 @@ def search_state(
     epsilon = epsilon_at(config, iteration) if epsilon is None else epsilon
     return search(
         sim,
-        legal_function(algorithm, theta, epsilon=epsilon, rng=rng, top=config.afforded_top),
+        legal_function(
+            algorithm,
+            theta,
+            epsilon=epsilon,
+            rng=rng,
+            top=config.afforded_top,
+            epsilon_inactive=epsilon_inactive_at(config),
+        ),
         rng,
         horizon=config.horizon,
         exploration=config.exploration,

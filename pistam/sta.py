@@ -272,7 +272,13 @@ class LegalSet:
 
 
 def legal_actions(
-    log_f, *, epsilon: float, rng: np.random.Generator, n_actions: int | None = None, top: int = 0
+    log_f,
+    *,
+    epsilon: float,
+    rng: np.random.Generator,
+    n_actions: int | None = None,
+    top: int = 0,
+    epsilon_inactive: float | None = None,
 ) -> LegalSet:
     """Legal actions by Eq. 2: ``lambda = 1/2 max_a f_a(s)``, legal iff ``f_a > lambda``.
 
@@ -288,7 +294,8 @@ def legal_actions(
     action is always legal: the argmax is legal by affordance whenever it is finite;
     if every action is -inf and none was drawn, one action is chosen uniformly with
     ``rng.integers`` (reason random; this extra draw happens only in that case). ``n_actions``, when given,
-    is the A that ``log_f`` must have.
+    is the A that ``log_f`` must have. ``epsilon_inactive``, when given, replaces ``epsilon`` for the inactive
+    actions (f = 0: θ has no mixture for them); the draws are the same.
     """
     log_f = np.asarray(log_f, dtype=np.float64)
     if log_f.ndim != 1 or len(log_f) == 0:
@@ -299,6 +306,8 @@ def legal_actions(
         raise ValueError("log_f contains NaN or +inf; pass log_affordances(theta, state) for one state")
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon}")
+    if epsilon_inactive is not None and not 0.0 <= epsilon_inactive <= 1.0:
+        raise ValueError(f"epsilon_inactive must be in [0, 1], got {epsilon_inactive}")
     n = len(log_f)
     if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or not 0 <= top <= n:
         raise ValueError(f"top must be an int in [0, {n}] (the number of actions), got {top!r}")
@@ -311,7 +320,8 @@ def legal_actions(
         # λ just below the k-th value where that is lower, so that "f_a > λ" still reads as Eq. 2
         log_threshold = min(log_threshold, float(np.nextafter(kth, -np.inf)))
     by_affordance = log_f > log_threshold  # all False when every action is -inf
-    by_random = (rng.random(n) < epsilon) & ~by_affordance
+    chance = epsilon if epsilon_inactive is None else np.where(log_f > -np.inf, epsilon, epsilon_inactive)
+    by_random = (rng.random(n) < chance) & ~by_affordance
     if not (by_affordance.any() or by_random.any()):
         by_random[rng.integers(n)] = True
     reason = by_affordance * np.int8(REASON_AFFORDANCE) + by_random * np.int8(REASON_RANDOM)

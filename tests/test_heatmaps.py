@@ -92,6 +92,69 @@ def test_afforded_means_within_a_factor_two_of_the_best_action(margin):
     assert rows["head_up_close"]["fraction"] == (1.0 if margin < np.log(2.0) else 0.0)
 
 
+# ----------------------------------------------------------------------------- the world's own answer
+
+
+@pytest.fixture(scope="module")
+def world_env():
+    env = HandoverEnv()
+    yield env
+    env.close()
+
+
+def test_the_world_pays_for_head_up_close_in_front_and_head_right_on_the_left(world_env):
+    close = heatmaps.world_gains(world_env, extent=(-0.25, -0.15, -0.05, 0.05), cell=0.05)
+    a = {n: ACTION_NAMES.index(n) for n in ("H-U", "H-D", "B-F", "B-N", "H-R", "H-L")}
+    assert close.valid.all() and close.gains.shape == (27, 2, 2)
+    assert (close.gains[a["B-N"]] == 0.0).all()
+    assert close.afforded[a["H-U"]].all() and not close.afforded[a["B-F"]].any()
+    assert (close.gains[a["H-U"]] == close.gains.max(axis=0)).all() and (close.gains[a["H-D"]] < 1e-3).all()
+    left = heatmaps.world_gains(world_env, extent=(-0.55, -0.50, 0.15, 0.20), cell=0.05)
+    assert left.afforded[a["H-R"]].all() and not left.afforded[a["H-L"]].any()
+    assert left.gains[a["H-R"]].item() == left.gains.max()
+
+
+def test_the_world_cannot_start_next_to_the_ball(world_env):
+    world = heatmaps.world_gains(world_env, extent=(-0.10, 0.00, 0.0, 0.05), cell=0.05)
+    assert world.valid.tolist() == [[True, False]]
+    assert np.isnan(world.gains[:, 0, 1]).all() and not world.afforded[:, 0, 1].any()
+    assert np.isfinite(world.gains[:, 0, 0]).all()
+
+
+def _world(maps, pattern, valid):
+    """WorldGains on the maps' grid: gain 1 where ``pattern(action, x, y)``, else 0 (−1 for B-F)."""
+    x, y = maps[0].x, maps[0].y
+    gains = np.zeros((27, len(y), len(x)))
+    for i, yy in enumerate(y):
+        for j, xx in enumerate(x):
+            for k, name in enumerate(ACTION_NAMES):
+                gains[k, i, j] = 1.0 if pattern(name, xx, yy) else 0.0
+    ok = valid(*np.meshgrid(x, y))
+    gains[:, ~ok] = np.nan
+    return heatmaps.WorldGains(gains, ok, x, y)
+
+
+def test_statements_count_the_cells_where_the_world_makes_them_true():
+    maps = _maps(paper_rule)
+    world = _world(maps, lambda name, x, y: name in paper_rule(x, y), lambda gx, gy: gy > 0.2)
+    rows = {r["statement"]: r for r in paper_statements(maps, ACTION_NAMES, world)}
+    regions = heatmaps.statement_regions(*np.meshgrid(maps[0].x, maps[0].y))
+    for name, r in rows.items():
+        wanted = dict((s, w) for s, _, w in heatmaps.STATEMENTS)[name]
+        expected = int((regions[name] & (np.meshgrid(maps[0].x, maps[0].y)[1] > 0.2)).sum()) if wanted else None
+        if wanted:
+            assert r["world_cells"] == expected
+        assert r["holds_where_world"] == r["world_cells"], r
+    assert rows["head_right_left"]["world_cells"] == 12 * 4  # y in {0.225 … 0.375}, x ≤ −0.15: 12 columns
+    # θ that affords nothing but H-L holds the "true" statements nowhere, even where the world makes them true
+    rows = {r["statement"]: r for r in paper_statements(_maps(lambda x, y: ["H-L"]), ACTION_NAMES, world)}
+    assert rows["head_right_left"]["holds_where_world"] == 0 and rows["head_right_left"]["world_cells"] == 48
+    assert rows["body_forward_near"]["holds_where_world"] == rows["body_forward_near"]["world_cells"]
+    shifted = heatmaps.WorldGains(world.gains, world.valid, world.x + 0.05, world.y)
+    with pytest.raises(ValueError, match="same grid"):
+        paper_statements(maps, ACTION_NAMES, shifted)
+
+
 # ----------------------------------------------------------------------------- grids and φ
 
 

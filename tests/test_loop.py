@@ -13,7 +13,7 @@ from pistam.events import Observer
 from pistam.loop import WALL_CLOCK_COLUMNS, run
 from pistam.policy import GMMPolicy
 from pistam.similarity import near_mask
-from pistam.sta import Theta
+from pistam.sta import Theta, log_affordances
 
 TRIAL_COLUMNS = {"algorithm", "iteration", "trial", "seed", "mean_reward", "success"}
 SEARCH_COLUMNS = {"algorithm", "iteration", "t", "expanded_affordance", "expanded_random", "expanded_all",
@@ -252,6 +252,16 @@ def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     assert Config.from_json(decay.to_json()).epsilon_schedule == "decay"
 
 
+def test_decay_active_decays_epsilon_only_for_the_actions_theta_has_seen():
+    from pistam.loop import epsilon_at, epsilon_inactive_at
+
+    active = Config(epsilon=0.3, epsilon_schedule="decay-active")
+    assert [epsilon_at(active, i) for i in (1, 2, 3)] == [0.3, 0.3 / 2, 0.3 / 3]
+    assert epsilon_inactive_at(active) == 0.3
+    assert epsilon_inactive_at(Config(epsilon_schedule="decay")) is None
+    assert epsilon_inactive_at(Config(epsilon_schedule="constant")) is None
+
+
 def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
     from pistam.datasets import config_dataset
     from pistam.env.simulator import HandoverSimulator
@@ -275,6 +285,30 @@ def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
     assert sum(random["decay"]) < sum(random["0.6"])
     for a, b in zip(results["decay"], results["0.2"], strict=True):
         assert np.array_equal(a.actions, b.actions) and np.array_equal(a.values, b.values)
+
+
+def test_decay_active_keeps_epsilon_for_the_actions_theta_has_no_data_of():
+    from pistam.datasets import config_dataset
+    from pistam.env.simulator import HandoverSimulator
+    from pistam.loop import fit_models, search_state
+
+    config = Config.quick(epsilon=0.6, epsilon_schedule="decay", d0_per_action=10)
+    d0 = config_dataset(config)
+    seen = d0[d0["action"] < 9]  # θ has a mixture for 9 of the 27 actions only
+    _, partial = fit_models(seen, config, 0)
+    _, full = fit_models(d0, config, 0)
+    assert (full.n_components > 0).all() and (partial.n_components[9:] == 0).all()
+    assert np.isinf(log_affordances(partial, d0[list(FEATURE_NAMES)].to_numpy()[:1])[0, 9:]).all()
+    env = config.make_env()
+    env.reset(seed=3)
+    sim = HandoverSimulator(env)
+
+    def random_expansions(c, theta):
+        return [search_state(sim, c, "pistam", theta, iteration=3, t=t).expanded_random for t in range(1, 6)]
+
+    active = config.replace(epsilon_schedule="decay-active")
+    assert random_expansions(active, full) == random_expansions(config, full)  # no inactive action: no change
+    assert sum(random_expansions(active, partial)) > sum(random_expansions(config, partial))
 
 
 def test_afforded_top_makes_the_k_most_afforded_actions_legal_in_every_search_node():

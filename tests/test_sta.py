@@ -700,3 +700,28 @@ def test_all_legal_needs_one_action():
     np.testing.assert_array_equal(legal.log_f, [0.0])
     with pytest.raises(ValueError, match=r"n_actions must be >= 1, got 0"):
         sta.all_legal(0)
+
+
+def test_epsilon_inactive_applies_to_the_actions_theta_has_no_mixture_for_with_the_same_draws():
+    rng, replay = np.random.default_rng(3), np.random.default_rng(3)
+    log_f = np.array([0.0, -5.0, -np.inf, -5.0, -np.inf, -np.inf, -5.0, -np.inf])
+    legal = sta.legal_actions(log_f, epsilon=0.2, rng=rng, epsilon_inactive=0.9)
+    u = replay.random(8)
+    drawn = np.where(np.isinf(log_f), u < 0.9, u < 0.2)
+    drawn[0] = False
+    np.testing.assert_array_equal(legal.mask, drawn | (np.arange(8) == 0))
+    assert rng.random() == replay.random()
+    same = sta.legal_actions(log_f, epsilon=0.2, rng=np.random.default_rng(3), epsilon_inactive=None)
+    np.testing.assert_array_equal(same.mask, sta.legal_actions(log_f, epsilon=0.2, rng=np.random.default_rng(3)).mask)
+    assert sta.legal_actions(log_f, epsilon=0.0, rng=np.random.default_rng(3), epsilon_inactive=1.0).mask.tolist() == [
+        True,
+        False,
+        True,
+        False,
+        True,
+        True,
+        False,
+        True,
+    ]
+    with pytest.raises(ValueError, match=r"epsilon_inactive must be in \[0, 1\], got 1.5"):
+        sta.legal_actions(log_f, epsilon=0.2, rng=np.random.default_rng(3), epsilon_inactive=1.5)
