@@ -129,9 +129,17 @@ def figure_heatmaps(
     what = "relative to the most afforded action in each cell (white line: Eq. 2's ½)" if relative else "density"
     fig.suptitle(f"Spatial affordances over base positions, 5 cm cells: {what} ({attention_word}; dashed: Δ)")
     if statements:
-        text = "   ".join(f"{r['statement'].replace('_', ' ')}: {r['holds']}/{r['cells']} cells" for r in statements)
+        text = "   ".join(_statement_text(r) for r in statements)
         fig.supxlabel(f"Paper Sec. V-B statements (Eq. 2's λ): {text}", fontsize=8)
     return fig, axes
+
+
+def _statement_text(row: Mapping) -> str:
+    """One statement under the heat-maps: the cells where θ holds it, and where the world makes it true."""
+    text = f"{row['statement'].replace('_', ' ')}: {row['holds']}/{row['cells']} cells"
+    if "world_cells" in row:
+        text += f" ({row['holds_where_world']}/{row['world_cells']} where true of the world)"
+    return text
 
 
 # ----------------------------------------------------------------------------- Fig. social rule

@@ -187,3 +187,12 @@ def test_write_figures_draws_given_maps_without_fitting_anything(experiment, tmp
         np.testing.assert_array_equal(plt_image.imread(written[name]), plt_image.imread(exp.figures[name]))
     with pytest.raises(ValueError, match="runs is empty"):
         figures.write_figures(tmp_path, tables=exp.tables, runs={}, config=config)
+
+
+def test_the_statements_under_the_heat_maps_say_where_the_world_makes_them_true():
+    from pistam.map_figures import _statement_text
+
+    row = dict(statement="head_right_left", action="H-R", cells=72, holds=20)
+    assert _statement_text(row) == "head right left: 20/72 cells"
+    row.update(world_cells=50, holds_where_world=18)
+    assert _statement_text(row) == "head right left: 20/72 cells (18/50 where true of the world)"
