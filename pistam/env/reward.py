@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from pistam.env.features import FEATURE_INDEX
+from pistam.env.scalar import clip
 
 GRASP_RADIUS = 0.035
 """A closed hand holds the ball only if its grasp point is within this distance (m) of the ball's centre."""
+_CAMERAS = tuple(tuple(FEATURE_INDEX[f"{c}_{k}"] for k in ("visible", "u", "v")) for c in ("top", "bottom"))
+_HANDS = tuple((FEATURE_INDEX[f"{s}hand_closed"], FEATURE_INDEX[f"{s}hand_ball_dist"]) for s in "lr")
+_SQRT2 = math.sqrt(2)
 
 
 @dataclass(frozen=True)
@@ -43,18 +48,11 @@ def reward_terms(features: np.ndarray, weights: RewardWeights, *, success: bool)
 
     The formula is in ``HandoverEnv``'s docstring."""
     f, w = features, weights
-    dist = min(f[FEATURE_INDEX["lhand_ball_dist"]], f[FEATURE_INDEX["rhand_ball_dist"]])
-    centring = max(
-        f[FEATURE_INDEX[f"{c}_visible"]]
-        * (1.0 - np.hypot(f[FEATURE_INDEX[f"{c}_u"]], f[FEATURE_INDEX[f"{c}_v"]]) / np.sqrt(2))
-        for c in ("top", "bottom")
-    )
-    early = any(
-        f[FEATURE_INDEX[f"{s}hand_closed"]] > 0.5 and f[FEATURE_INDEX[f"{s}hand_ball_dist"]] >= GRASP_RADIUS
-        for s in ("l", "r")
-    )
+    dist = min(f[_HANDS[0][1]], f[_HANDS[1][1]])
+    centring = max(f[visible] * (1.0 - np.hypot(f[u], f[v]) / _SQRT2) for visible, u, v in _CAMERAS)
+    early = any(f[closed] > 0.5 and f[hand_dist] >= GRASP_RADIUS for closed, hand_dist in _HANDS)
     near = float(np.exp(-dist / w.distance_scale))
     centring = max(float(centring), 0.0)
     value = (w.distance * near + w.centring * centring) * (w.early_factor if early else 1.0)
-    value = 1.0 if success else float(np.clip(value, 0.0, 1.0))
+    value = 1.0 if success else clip(value, 0.0, 1.0)
     return {"reward": value, "reward_distance": near, "reward_centring": centring, "early_close": float(early)}
