@@ -25,12 +25,14 @@ Out of view is represented, never NaN: a ball outside the image has its (u, v) c
 
 from __future__ import annotations
 
+import math
 from itertools import accumulate
 
 import mujoco
 import numpy as np
 
 from pistam.env.actions import BODY_STEP, HAND_STEP, HEAD_STEP
+from pistam.env.scalar import clip
 
 CAMERAS = ("camera_top", "camera_bottom")
 HFOV = np.deg2rad(60.9)
@@ -39,6 +41,7 @@ VFOV = np.deg2rad(47.64)
 """Vertical field of view of both NAO V4 cameras."""
 OUT_OF_VIEW = 2.0
 """Image coordinates are clipped to ±OUT_OF_VIEW; a ball behind the camera reads (OUT_OF_VIEW, OUT_OF_VIEW)."""
+_TAN_HALF_FOV = (float(np.tan(HFOV / 2)), float(np.tan(VFOV / 2)))
 
 
 FEATURE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -57,8 +60,8 @@ FEATURE_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("attention", ("attention",)),
     ("base", ("base_x", "base_y", "base_yaw")),
 )
-"""The state vector's one definition: named groups of features in order (``FeatureReader.read`` writes a
-group at a time); ``FEATURE_NAMES`` is their concatenation."""
+"""The state vector's one definition: named groups of features in order (``FeatureReader.read`` lists the
+groups in this order); ``FEATURE_NAMES`` is their concatenation."""
 FEATURE_NAMES: tuple[str, ...] = tuple(name for _, names in FEATURE_GROUPS for name in names)
 N_FEATURES = len(FEATURE_NAMES)
 FEATURE_INDEX = {name: i for i, name in enumerate(FEATURE_NAMES)}
@@ -85,24 +88,30 @@ FEATURE_SCALE = np.array([_scale(n) for n in FEATURE_NAMES])
 """Per-feature unit of the ρ comparison: about one action step of that feature (m, rad, image units, bits)."""
 
 
+def _norm(vector: np.ndarray) -> float:
+    """``np.linalg.norm`` of a 1-D float vector, the same float: the square root of its dot product."""
+    return math.sqrt(vector.dot(vector))
+
+
 def _euler_zyx(rot: np.ndarray) -> tuple[float, float, float]:
     """Roll, pitch, yaw of a rotation matrix (R = Rz(yaw) Ry(pitch) Rx(roll))."""
-    pitch = float(np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0)))
-    roll = float(np.arctan2(rot[2, 1], rot[2, 2]))
-    yaw = float(np.arctan2(rot[1, 0], rot[0, 0]))
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = rot.tolist()
+    pitch = float(np.arcsin(clip(-r20, -1.0, 1.0)))
+    roll = float(np.arctan2(r21, r22))
+    yaw = float(np.arctan2(r10, r00))
     return roll, pitch, yaw
 
 
 def project(cam_pos: np.ndarray, cam_mat: np.ndarray, point: np.ndarray) -> tuple[float, float, float]:
     """Pinhole projection of a world ``point`` into a MuJoCo camera: (u, v, visible), u, v in [-2, 2]."""
-    p = cam_mat.reshape(3, 3).T @ (point - cam_pos)
-    depth = -p[2]  # MuJoCo cameras look along their -z axis
+    x, y, z = (cam_mat.reshape(3, 3).T @ (point - cam_pos)).tolist()
+    depth = -z  # MuJoCo cameras look along their -z axis
     if depth <= 1e-6:
         return OUT_OF_VIEW, OUT_OF_VIEW, 0.0
-    u = p[0] / depth / np.tan(HFOV / 2)
-    v = p[1] / depth / np.tan(VFOV / 2)
+    u = x / depth / _TAN_HALF_FOV[0]
+    v = y / depth / _TAN_HALF_FOV[1]
     visible = float(abs(u) <= 1.0 and abs(v) <= 1.0)
-    return float(np.clip(u, -OUT_OF_VIEW, OUT_OF_VIEW)), float(np.clip(v, -OUT_OF_VIEW, OUT_OF_VIEW)), visible
+    return clip(u, -OUT_OF_VIEW, OUT_OF_VIEW), clip(v, -OUT_OF_VIEW, OUT_OF_VIEW), visible
 
 
 class FeatureReader:
@@ -120,34 +129,44 @@ class FeatureReader:
 
     def grasp_distances(self, data: mujoco.MjData) -> np.ndarray:
         """Distance (m) of the left and right grasp points to the ball centre, shape (2,)."""
-        ball = data.xpos[self.ball_body]
-        return np.array([np.linalg.norm(data.site_xpos[s] - ball) for s in self.grasp])
+        ball, site_xpos = data.xpos[self.ball_body], data.site_xpos
+        return np.array([_norm(site_xpos[s] - ball) for s in self.grasp])
 
     def read(self, data: mujoco.MjData, hands_closed: tuple[bool, bool], attention: bool) -> np.ndarray:
         """The state vector, shape (N_FEATURES,), float64."""
-        base_pos = data.xpos[self.base_body]
-        base_rot = data.xmat[self.base_body].reshape(3, 3)
-        ball = data.xpos[self.ball_body]
-
-        def in_base(p: np.ndarray) -> np.ndarray:
-            return base_rot.T @ (p - base_pos)
-
-        out, g = np.empty(N_FEATURES), FEATURE_GROUP_SLICES
-        out[g["head_position"]] = in_base(data.cam_xpos[self.cameras[0]])
-        out[g["head_joints"]] = data.qpos[self.head_qpos[0]], data.qpos[self.head_qpos[1]]
-        for side, site, body in zip("lr", self.grasp, self.hands, strict=True):
-            out[g[f"{side}hand_position"]] = in_base(data.site_xpos[site])
-            out[g[f"{side}hand_orientation"]] = _euler_zyx(base_rot.T @ data.xmat[body].reshape(3, 3))
-        out[g["hands_closed"]] = float(hands_closed[0]), float(hands_closed[1])
-        ball_b = in_base(ball)
-        out[g["ball_position"]] = ball_b
-        out[g["ball_polar"]] = np.hypot(ball_b[0], ball_b[1]), np.arctan2(ball_b[1], ball_b[0])
-        out[g["grasp_distances"]] = self.grasp_distances(data)
-        for camera, cam in zip(("top", "bottom"), self.cameras, strict=True):
-            out[g[camera]] = project(data.cam_xpos[cam], data.cam_xmat[cam], ball)
-        out[g["attention"]] = float(attention)
-        out[g["base"]] = base_pos[0] - ball[0], base_pos[1] - ball[1], data.qpos[self.yaw_qpos]
-        return out
+        xpos, xmat, site_xpos, qpos = data.xpos, data.xmat, data.site_xpos, data.qpos
+        cam_xpos, cam_xmat = data.cam_xpos, data.cam_xmat
+        base_pos = xpos[self.base_body]
+        to_base = xmat[self.base_body].reshape(3, 3).T  # world to base frame
+        ball = xpos[self.ball_body]
+        left, right = self.grasp
+        ball_b = (to_base @ (ball - base_pos)).tolist()
+        base_x, base_y, _ = base_pos.tolist()
+        ball_x, ball_y, _ = ball.tolist()
+        return np.array(  # the groups of FEATURE_GROUPS, in order
+            [
+                *(to_base @ (cam_xpos[self.cameras[0]] - base_pos)).tolist(),
+                qpos[self.head_qpos[0]],
+                qpos[self.head_qpos[1]],
+                *(to_base @ (site_xpos[left] - base_pos)).tolist(),
+                *_euler_zyx(to_base @ xmat[self.hands[0]].reshape(3, 3)),
+                *(to_base @ (site_xpos[right] - base_pos)).tolist(),
+                *_euler_zyx(to_base @ xmat[self.hands[1]].reshape(3, 3)),
+                float(hands_closed[0]),
+                float(hands_closed[1]),
+                *ball_b,
+                np.hypot(ball_b[0], ball_b[1]),
+                np.arctan2(ball_b[1], ball_b[0]),
+                _norm(site_xpos[left] - ball),
+                _norm(site_xpos[right] - ball),
+                *project(cam_xpos[self.cameras[0]], cam_xmat[self.cameras[0]], ball),
+                *project(cam_xpos[self.cameras[1]], cam_xmat[self.cameras[1]], ball),
+                float(attention),
+                base_x - ball_x,
+                base_y - ball_y,
+                qpos[self.yaw_qpos],
+            ]
+        )
 
     def read_with_base_at(
         self,
