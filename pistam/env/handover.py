@@ -23,9 +23,10 @@ import numpy as np
 
 from pistam.env.actions import ACTION_LABELS, ACTION_NAMES, ACTIONS, N_ACTIONS
 from pistam.env.features import FEATURE_NAMES, FEATURE_SCALE, N_FEATURES, FeatureReader
-from pistam.env.kinematics import reach_targets
+from pistam.env.kinematics import ArmKinematics
 from pistam.env.partner import ATTENTION_TURN, DRIFT_LIMIT, HUMAN_HAND_HOME, AttentionProcess, Presentation
 from pistam.env.reward import GRASP_RADIUS, RewardWeights, reward_terms
+from pistam.env.scalar import clip
 from pistam.env.snapshot import PHYSICS_BOUND, HandoverSnapshot, check_snapshot
 from pistam.env.start import RESET_RANGES, START_DISTANCE, START_HEADING, START_LATERAL, draw_start
 
@@ -140,6 +141,15 @@ class HandoverEnv(gym.Env):
         self._eq = {m.eq(i).name: i for i in range(m.neq)}
         self._human_hand_mocap = m.body("human_hand").mocapid[0]
         self._base_body = m.body("base").id
+        self._qpos_adr = {m.joint(i).name: int(m.jnt_qposadr[i]) for i in range(m.njnt)}
+        self._ctrl_lo, self._ctrl_hi = m.actuator_ctrlrange[:, 0].tolist(), m.actuator_ctrlrange[:, 1].tolist()
+        self._arm = {s: ArmKinematics(m, self._arm_joints[s], m.site(f"{s}_grasp").id) for s in ("l", "r")}
+        self._arm_act = {s: np.array([self._act[m.joint(j).name] for j in self._arm_joints[s]]) for s in ("l", "r")}
+        self._head_act = (self._act["head_yaw"], self._act["head_pitch"])
+        self._base_act = (self._act["base_x"], self._act["base_y"], self._act["base_yaw"])
+        self._finger_act = {s: (self._act[f"{s}_finger_upper"], self._act[f"{s}_finger_lower"]) for s in ("l", "r")}
+        self._human_head_act = self._act["human_head_yaw"]
+        self._deltas = tuple(np.asarray(a.delta) for a in ACTIONS)
 
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(N_FEATURES,), dtype=np.float64)
@@ -196,8 +206,9 @@ class HandoverEnv(gym.Env):
         """Apply one action, advance the human and the physics; returns the Gymnasium 5-tuple."""
         if self._success:
             raise RuntimeError("the handover is complete; call reset() before step()")
-        if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
-            raise ValueError(f"action must be an int in [0, {N_ACTIONS}), got {action!r}")
+        if type(action) is not int or not 0 <= action < N_ACTIONS:
+            if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
+                raise ValueError(f"action must be an int in [0, {N_ACTIONS}), got {action!r}")
         self._apply(int(action))
         self._advance_human()
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
@@ -207,14 +218,15 @@ class HandoverEnv(gym.Env):
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)
         self._steps += 1
-        closed = self.hands_closed()
-        around = self._reader.grasp_distances(self.data) < GRASP_RADIUS
-        gripping = [c and a for c, a in zip(closed, around, strict=True)]
-        if self._attention and any(gripping):
-            self._success = True
-            side = "l_grip" if gripping[0] else "r_grip"
-            self.data.eq_active[self._eq[side]] = 1
-            self.data.eq_active[self._eq["human_grip"]] = 0
+        closed = self._closed(self.data)
+        if self._attention and (closed[0] or closed[1]):
+            around = self._reader.grasp_distances(self.data) < GRASP_RADIUS
+            gripping = (closed[0] and around[0], closed[1] and around[1])
+            if gripping[0] or gripping[1]:
+                self._success = True
+                side = "l_grip" if gripping[0] else "r_grip"
+                self.data.eq_active[self._eq[side]] = 1
+                self.data.eq_active[self._eq["human_grip"]] = 0
         obs = self.features()
         terms = self.reward_terms(obs)
         truncated = not self._success and self._steps >= self.max_steps
@@ -337,43 +349,42 @@ class HandoverEnv(gym.Env):
 
     def _closed(self, data: mujoco.MjData) -> tuple[bool, bool]:
         c = data.ctrl
-        return bool(c[self._act["l_finger_upper"]] > 0.5), bool(c[self._act["r_finger_upper"]] > 0.5)
+        return bool(c[self._finger_act["l"][0]] > 0.5), bool(c[self._finger_act["r"][0]] > 0.5)
 
     def _set_joint(self, data: mujoco.MjData, name: str, value: float) -> None:
-        data.qpos[self.model.joint(name).qposadr[0]] = value
+        data.qpos[self._qpos_adr[name]] = value
 
     def _apply(self, action: int) -> None:
         act, c = ACTIONS[action], self.data.ctrl
         if act.chain == "head":
-            for k, name in enumerate(("head_yaw", "head_pitch")):
-                self._set_ctrl(name, c[self._act[name]] + act.delta[k])
+            for adr, delta in zip(self._head_act, act.delta, strict=True):
+                self._set_ctrl_at(adr, c[adr] + delta)
         elif act.chain == "body":
-            yaw = c[self._act["base_yaw"]]
+            x, y, yaw_adr = self._base_act
+            yaw = c[yaw_adr]
+            cos, sin = np.cos(yaw), np.sin(yaw)
             fwd, left, turn = act.delta
-            self._set_ctrl("base_x", c[self._act["base_x"]] + np.cos(yaw) * fwd - np.sin(yaw) * left)
-            self._set_ctrl("base_y", c[self._act["base_y"]] + np.sin(yaw) * fwd + np.cos(yaw) * left)
-            self._set_ctrl("base_yaw", yaw + turn)
+            self._set_ctrl_at(x, c[x] + cos * fwd - sin * left)
+            self._set_ctrl_at(y, c[y] + sin * fwd + cos * left)
+            self._set_ctrl_at(yaw_adr, yaw + turn)
         elif act.chain in ("left_arm", "right_arm"):
-            self._reach(act.chain[0], np.asarray(act.delta))
+            self._reach(act.chain[0], self._deltas[action])
         elif act.chain in ("left_hand", "right_hand"):
-            for finger in ("upper", "lower"):
-                self._set_ctrl(f"{act.chain[0]}_finger_{finger}", act.delta[0])
+            for adr in self._finger_act[act.chain[0]]:
+                self._set_ctrl_at(adr, act.delta[0])
 
     def _reach(self, side: str, step_base: np.ndarray) -> None:
         """Move the arm's joint targets so its grasp point moves by ``step_base`` (m, base frame), from the
-        commanded posture with the current base pose (``reach_targets`` on the scratch data)."""
-        joints = self._arm_joints[side]
-        names = [self.model.joint(j).name for j in joints]
+        commanded posture with the current base pose (``ArmKinematics.reach`` on the scratch data)."""
+        adrs = self._arm_act[side]
         self._scratch.qpos[:] = self.data.qpos
-        q = np.array([self.data.ctrl[self._act[n]] for n in names])
-        q = reach_targets(self.model, self._scratch, joints, q, self.model.site(f"{side}_grasp").id, step_base)
-        for n, value in zip(names, q, strict=True):
-            self._set_ctrl(n, value)
+        q = self._arm[side].reach(self._scratch, self.data.ctrl[adrs], step_base)
+        for adr, value in zip(adrs.tolist(), q.tolist(), strict=True):
+            self._set_ctrl_at(adr, value)
 
-    def _set_ctrl(self, name: str, value: float) -> None:
-        adr = self._act[name]
-        lo, hi = self.model.actuator_ctrlrange[adr]
-        self.data.ctrl[adr] = min(max(value, lo), hi)
+    def _set_ctrl_at(self, adr: int, value: float) -> None:
+        """Actuator ``adr``'s target to ``value``, clamped to its control range."""
+        self.data.ctrl[adr] = min(max(value, self._ctrl_lo[adr]), self._ctrl_hi[adr])
 
     def _advance_human(self) -> None:
         """One step of the attention process, the presentation and the hand's drift (fixed draws per step)."""
@@ -382,20 +393,29 @@ class HandoverEnv(gym.Env):
         p = self.attention_process.p_look_away if self._attention else self.attention_process.p_look_back
         if flip < p:
             self._attention = not self._attention
-        self._drift = np.clip(0.9 * self._drift + self.drift_scale * noise, -DRIFT_LIMIT, DRIFT_LIMIT)
+        scale = self.drift_scale
+        drift = [
+            clip(0.9 * d + scale * n, -DRIFT_LIMIT, DRIFT_LIMIT)
+            for d, n in zip(self._drift.tolist(), noise.tolist(), strict=True)
+        ]
+        self._drift = np.array(drift)
         pres = self.presentation
         base = self.data.xpos[self._base_body, :2]
         rot = self.data.xmat[self._base_body].reshape(3, 3)[:2, :2]
         if self._presented == 0.0:  # the side is chosen as a presentation starts and kept while it lasts
             self._present_side = 1.0 if (rot.T @ (BALL_HOME[:2] - base))[1] >= 0 else -1.0
         aim = base + rot @ np.array([0.0, self._present_side * pres.side])
-        towards = aim - BALL_HOME[:2]
-        distance = float(np.hypot(*(base - BALL_HOME[:2])))
+        (base_x, base_y), (aim_x, aim_y), (home_x, home_y, _) = base.tolist(), aim.tolist(), BALL_HOME.tolist()
+        towards_x, towards_y = aim_x - home_x, aim_y - home_y
+        distance = float(np.hypot(base_x - home_x, base_y - home_y))
         wanted = self._attention and distance < pres.distance
-        self._presented = float(np.clip(self._presented + (pres.rate if wanted else -pres.rate), 0.0, 1.0))
-        offset = np.zeros(3)
-        gap = float(np.hypot(*towards))
+        self._presented = clip(self._presented + (pres.rate if wanted else -pres.rate), 0.0, 1.0)
+        offset = [0.0, 0.0, 0.0]
+        gap = float(np.hypot(towards_x, towards_y))
         if gap > 1e-9:
-            offset[:2] = towards / gap * min(self._presented * pres.reach, max(gap - pres.gap, 0.0))
-        self.data.mocap_pos[self._human_hand_mocap] = HUMAN_HAND_HOME + offset + self._drift
-        self.data.ctrl[self._act["human_head_yaw"]] = 0.0 if self._attention else ATTENTION_TURN
+            move = min(self._presented * pres.reach, max(gap - pres.gap, 0.0))
+            offset[:2] = towards_x / gap * move, towards_y / gap * move
+        self.data.mocap_pos[self._human_hand_mocap] = [
+            h + o + d for h, o, d in zip(HUMAN_HAND_HOME.tolist(), offset, drift, strict=True)
+        ]
+        self.data.ctrl[self._human_head_act] = 0.0 if self._attention else ATTENTION_TURN
