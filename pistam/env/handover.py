@@ -404,17 +404,18 @@ class HandoverEnv(gym.Env):
         rot = self.data.xmat[self._base_body].reshape(3, 3)[:2, :2]
         if self._presented == 0.0:  # the side is chosen as a presentation starts and kept while it lasts
             self._present_side = 1.0 if (rot.T @ (BALL_HOME[:2] - base))[1] >= 0 else -1.0
-        aim = base + rot @ np.array([0.0, self._present_side * pres.side])
-        (base_x, base_y), (aim_x, aim_y), (home_x, home_y, _) = base.tolist(), aim.tolist(), BALL_HOME.tolist()
-        towards_x, towards_y = aim_x - home_x, aim_y - home_y
+        (base_x, base_y), (home_x, home_y, _) = base.tolist(), BALL_HOME.tolist()
         distance = float(np.hypot(base_x - home_x, base_y - home_y))
         wanted = self._attention and distance < pres.distance
         self._presented = clip(self._presented + (pres.rate if wanted else -pres.rate), 0.0, 1.0)
         offset = [0.0, 0.0, 0.0]
-        gap = float(np.hypot(towards_x, towards_y))
-        if gap > 1e-9:
-            move = min(self._presented * pres.reach, max(gap - pres.gap, 0.0))
-            offset[:2] = towards_x / gap * move, towards_y / gap * move
+        if self._presented > 0.0:  # at 0 the hand moves 0 m: it stays home (before the drift)
+            aim_x, aim_y = (base + rot @ np.array([0.0, self._present_side * pres.side])).tolist()
+            towards_x, towards_y = aim_x - home_x, aim_y - home_y
+            gap = float(np.hypot(towards_x, towards_y))
+            if gap > 1e-9:
+                move = min(self._presented * pres.reach, max(gap - pres.gap, 0.0))
+                offset[:2] = towards_x / gap * move, towards_y / gap * move
         self.data.mocap_pos[self._human_hand_mocap] = [
             h + o + d for h, o, d in zip(HUMAN_HAND_HOME.tolist(), offset, drift, strict=True)
         ]
