@@ -206,7 +206,7 @@ class HandoverEnv(gym.Env):
         """Apply one action, advance the human and the physics; returns the Gymnasium 5-tuple."""
         if self._success:
             raise RuntimeError("the handover is complete; call reset() before step()")
-        if type(action) is not int or not 0 <= action < N_ACTIONS:
+        if type(action) is not int or not 0 <= action < N_ACTIONS:  # a plain int in range needs no more checks
             if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
                 raise ValueError(f"action must be an int in [0, {N_ACTIONS}), got {action!r}")
         self._apply(int(action))
