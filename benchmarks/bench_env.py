@@ -3,7 +3,9 @@
     python benchmarks/bench_env.py [--steps 2000]
 
 Both are measured in the same run on the same model; the ratio is the env's overhead (IK, features, the
-human's processes, reward) over bare physics.
+human's processes, reward) over bare physics. The raw rate is that of a fresh ``MjData`` at rest; the env's
+own ``mj_step`` calls, timed inside a second pass over the same actions, run on the states the env visits
+(arms moving, the ball held), and the ratio against them is printed too.
 """
 
 from __future__ import annotations
@@ -40,6 +42,24 @@ def main() -> None:
         mujoco.mj_step(model, data, nstep=env.n_substeps)
     physics_seconds = time.perf_counter() - start
 
+    inside = [0.0]
+    real_step = mujoco.mj_step
+
+    def timed_step(*args, **kwargs):
+        t0 = time.perf_counter()
+        real_step(*args, **kwargs)
+        inside[0] += time.perf_counter() - t0
+
+    env.reset(seed=args.seed)
+    mujoco.mj_step = timed_step
+    try:
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(int(a))
+            if terminated or truncated:
+                env.reset()
+    finally:
+        mujoco.mj_step = real_step
+
     snapshot = env.get_state()
     start = time.perf_counter()
     for _ in range(args.steps):
@@ -54,6 +74,10 @@ def main() -> None:
     )
     print(
         f"env.set_state     {args.steps / restore_seconds:9.0f} /s       ({1e6 * restore_seconds / args.steps:.1f} µs)"
+    )
+    print(
+        f"env's own mj_step x{env.n_substeps} {args.steps / inside[0]:9.0f} steps/s  "
+        f"({1e3 * inside[0] / args.steps:.3f} ms; env step / this: {env_seconds / inside[0]:.2f})"
     )
     print("env step time / raw physics time for the same substeps:")
     print(f"ratio: {env_seconds / physics_seconds:.2f}")

@@ -299,9 +299,13 @@ class HandoverEnv(gym.Env):
             present_side=self._present_side,
         )
 
-    def set_state(self, snapshot: HandoverSnapshot) -> None:
-        """Restore a snapshot taken by ``get_state`` (of this model); a bad snapshot changes nothing."""
-        check_snapshot(snapshot, self._state_size, type(self.np_random.bit_generator))
+    def set_state(self, snapshot: HandoverSnapshot, *, check: bool = True) -> None:
+        """Restore a snapshot taken by ``get_state`` (of this model); a bad snapshot changes nothing.
+
+        ``check=False`` skips the validation (``check_snapshot``, about two thirds of a restore's cost), for
+        snapshots this env's own ``get_state`` made, as the search restores them (``HandoverSimulator``)."""
+        if check:
+            check_snapshot(snapshot, self._state_size, type(self.np_random.bit_generator))
         mujoco.mj_setState(self.model, self.data, snapshot.physics, self._state_sig)
         self.np_random.bit_generator.state = snapshot.rng_state
         self._attention = snapshot.attention

@@ -21,7 +21,8 @@ class HandoverSimulator:
         return self.env.get_state()
 
     def set_state(self, snapshot: HandoverSnapshot) -> None:
-        self.env.set_state(snapshot)
+        """Restore a snapshot of this simulator's ``get_state`` (not validated again: it is the env's own)."""
+        self.env.set_state(snapshot, check=False)
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool]:
         obs, reward, terminated, truncated, _ = self.env.step(int(action))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 
@@ -24,6 +25,13 @@ class HandoverSnapshot:
     present_side: float = 1.0
 
 
+@cache
+def _probe(bit_generator: type):
+    """A scratch generator of ``bit_generator``'s type, seeded 0 (no OS entropy): ``check_snapshot`` loads a
+    snapshot's random state into it to validate it, and nothing else reads it."""
+    return bit_generator(0)
+
+
 def check_snapshot(snapshot, state_size: int, bit_generator: type) -> None:
     """Raise ValueError naming the first bad part of ``snapshot``, before anything is restored.
 
@@ -38,7 +46,7 @@ def check_snapshot(snapshot, state_size: int, bit_generator: type) -> None:
     physics = np.asarray(snapshot.physics)
     if physics.shape != (state_size,) or not np.issubdtype(physics.dtype, np.floating):
         raise bad("physics", f"must be a float array of shape ({state_size},), got {physics.shape}")
-    if not np.all(np.isfinite(physics)) or np.abs(physics).max(initial=0.0) > PHYSICS_BOUND:
+    if not np.abs(physics).max(initial=0.0) <= PHYSICS_BOUND:  # NaN and inf fail this too
         raise bad("physics", f"must be finite and within ±{PHYSICS_BOUND:g}")
     drift = np.asarray(snapshot.drift)
     if drift.shape != (3,) or not np.all(np.isfinite(drift)):
@@ -54,7 +62,7 @@ def check_snapshot(snapshot, state_size: int, bit_generator: type) -> None:
         raise bad("presented", f"must be a number in [0, 1], got {presented!r}")
     if snapshot.present_side not in (-1.0, 1.0):
         raise bad("present_side", f"must be -1.0 or 1.0, got {snapshot.present_side!r}")
-    probe = bit_generator()
+    probe = _probe(bit_generator)
     try:
         probe.state = snapshot.rng_state
     except (TypeError, ValueError, KeyError) as error:
