@@ -116,7 +116,8 @@ def test_the_observation_describes_the_saved_state(seed):
 
 
 @pytest.mark.parametrize("action", range(N_ACTIONS))
-def test_restore_then_step_is_bit_identical(action):
+@pytest.mark.parametrize("check", [True, False])
+def test_restore_then_step_is_bit_identical(action, check):
     env = HandoverEnv()
     env.reset(seed=action)
     for a in np.random.default_rng(action).integers(N_ACTIONS, size=5):
@@ -125,7 +126,7 @@ def test_restore_then_step_is_bit_identical(action):
     first = env.step(action)
     after_first = env.get_state()
     env.step((action + 1) % N_ACTIONS)  # wander off, then come back
-    env.set_state(snapshot)
+    env.set_state(snapshot, check=check)
     second = env.step(action)
     after_second = env.get_state()
     assert np.array_equal(first[0], second[0])
@@ -718,3 +719,18 @@ def test_the_scripted_handover_is_the_same_with_4_ms_steps():
         ends.append((terminated, env.steps, np.round(obs[:3], 2).tolist()))
         env.close()
     assert ends[0][0] and ends[0] == ends[1]
+
+
+def test_only_the_unchecked_restore_skips_the_validation_and_the_simulator_uses_it(monkeypatch):
+    from pistam.env import handover
+    from pistam.env.simulator import HandoverSimulator
+
+    env = HandoverEnv()
+    env.reset(seed=0)
+    snapshot, calls = env.get_state(), []
+    monkeypatch.setattr(handover, "check_snapshot", lambda *args: calls.append(args))
+    env.set_state(snapshot)
+    assert len(calls) == 1
+    env.set_state(snapshot, check=False)
+    HandoverSimulator(env).set_state(snapshot)
+    assert len(calls) == 1
