@@ -53,7 +53,8 @@ class Config:
     π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε). "decay-active" decays ε
     only for the actions θ_{i-1} has a mixture for; an action θ has no data of (no search has chosen it yet,
     with ``theta_data`` "searched") keeps ε, since θ's confidence in it has not grown
-    (``pistam.loop.epsilon_inactive_at``)."""
+    (``pistam.loop.epsilon_inactive_at``). Measured over seeds 0–3 (π-STAM's π_3, README): 0.601 ± 0.038 with
+    10 handovers in 40 against 0.619 ± 0.047 with 11 for "decay", so "decay" stays the default."""
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
@@ -152,9 +153,11 @@ class Config:
     state 10 cm or more to the left of the ball, while the all-legal search at the heat-map's reference
     states there turns the head right first at 28 of the 72 left cells, and within its window at 55
     (benchmarks/heatmap_expert.py).
-    Measured (seed 0, π-STAM): 0.25 m makes head-right afforded in 26 of those cells (0 with Δ's) but π_3
-    scores 0.583 with 0/10 handovers, 0.15 m 0.598 with 0/10 (3 cells), against 0.674 with 3/10 with Δ's: the
-    roll-ins reach the ball less often, so None stays the default (README)."""
+    Measured over seeds 0–3 (π-STAM's π_3, README "The heat-map statements against the world's own expert"):
+    0.25 m makes head-right afforded at 22–44 of the 50 left cells where the world makes it true on every
+    seed (Δ's: 0, 37, 0, 40), but π_3 completes 4 handovers in 40 (Δ's: 11) and body-forward far holds at 9–12
+    of 18 cells (Δ's: 12–17); 0.15 m scores 0.660 ± 0.048 with 7 handovers (Δ's 0.619 ± 0.047 with 11). Each
+    costs handovers, so None stays the default."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
