@@ -22,7 +22,7 @@ import pandas as pd
 from pistam.config import Config
 from pistam.experiment import TABLES, reproduce
 from pistam.figures import figure_expanded, figure_heatmaps, figure_rewards, figure_social_rule, figure_time
-from pistam.heatmaps import paper_maps
+from pistam.heatmaps import paper_maps, paper_statements, world_gains
 from pistam.sta import Theta
 
 run = Path(RUN)
@@ -71,6 +71,15 @@ fig
 # %%
 fig, _ = figure_heatmaps(maps.heatmaps, relative=True)
 fig
+
+# %% [markdown]
+# The paper's three statements (Sec. V-B) as cells of the grid: where θ_N holds each, and — asked of the world
+# itself, one step of every action from each cell's reference robot (`world_gains`) — where the world makes it
+# true and θ_N holds it there. A statement can only be learnt where the world makes it true.
+
+# %%
+world = world_gains(config.make_env())
+pd.DataFrame(paper_statements(maps.heatmaps, maps.action_names, world))
 
 # %% [markdown]
 # ## (e) The eye-contact social rule (paper Fig. social rule)

@@ -114,6 +114,17 @@ def test_the_world_pays_for_head_up_close_in_front_and_head_right_on_the_left(wo
     assert left.gains[a["H-R"]].item() == left.gains.max()
 
 
+def test_the_world_affords_what_gains_at_least_half_the_best_gain():
+    gains = np.zeros((5, 1, 2))
+    gains[:, 0, 0] = [0.0, 1.0, 0.5, 0.49, -0.1]  # null, best, exactly half, just under half, a loss
+    gains[:, 0, 1] = [0.0, -0.2, -0.1, 0.0, -0.3]  # nothing pays: nothing is afforded, not even the null action
+    world = heatmaps.WorldGains(gains, np.array([[True, True]]), np.array([0.0, 0.05]), np.array([0.0]))
+    assert world.afforded[:, 0, 0].tolist() == [False, True, True, False, False]
+    assert not world.afforded[:, 0, 1].any()
+    invalid = heatmaps.WorldGains(gains, np.array([[False, True]]), world.x, world.y)
+    assert not invalid.afforded[:, 0, 0].any()
+
+
 def test_the_world_cannot_start_next_to_the_ball(world_env):
     world = heatmaps.world_gains(world_env, extent=(-0.10, 0.00, 0.0, 0.05), cell=0.05)
     assert world.valid.tolist() == [[True, False]]
