@@ -19,7 +19,7 @@ ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
 AFFORDANCES = ("likelihood", "joint")
-EPSILON_SCHEDULES = ("constant", "decay", "decay-active")
+EPSILON_SCHEDULES = ("constant", "decay")
 
 
 @dataclass(frozen=True)
@@ -50,11 +50,13 @@ class Config:
     iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
     when the number of iterations increases": explore first, then follow θ more as it is learnt). Decay is
     the default together with ``afforded_top`` (measured there); alone it does not help (gradient boosting as
-    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε). "decay-active" decays ε
-    only for the actions θ_{i-1} has a mixture for; an action θ has no data of (no search has chosen it yet,
-    with ``theta_data`` "searched") keeps ε, since θ's confidence in it has not grown
-    (``pistam.loop.epsilon_inactive_at``). Measured over seeds 0–3 (π-STAM's π_3, README): 0.601 ± 0.038 with
-    10 handovers in 40 against 0.619 ± 0.047 with 11 for "decay", so "decay" stays the default."""
+    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε)."""
+    epsilon_inactive: float | None = None
+    """ε for the actions θ_{i-1} has no mixture for (f_a = 0: fewer than two of D's pairs, and with
+    ``theta_data`` "searched" no search has chosen the action yet), in every iteration (None: the iteration's ε,
+    as for every other action, the paper). ε's decay stands for θ's growing confidence, and θ has none in an
+    action it has no data of. Measured over seeds 0–3 (π-STAM's π_3, README): 0.3 gives 0.601 ± 0.038 with 10
+    handovers in 40 against 0.619 ± 0.047 with 11 for None."""
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
@@ -214,7 +216,7 @@ class Config:
             need(ok, name, f"an int in [{low}, {high}]")
         for name, (low, high) in _FLOAT_BOUNDS.items():
             value = getattr(self, name)
-            if name in ("final_exploration", "rollin_lateral") and value is None:
+            if name in ("final_exploration", "rollin_lateral", "epsilon_inactive") and value is None:
                 continue
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
             need(ok and low <= value <= high, name, f"a finite number in [{low}, {high}]")
@@ -339,9 +341,11 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
     "rollin_lateral": (0.0, 0.5),
+    "epsilon_inactive": (0.0, 1.0),
     "physics_timestep": (1e-4, 0.01),
 }
-"""Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration`` may be None."""
+"""Float fields (bools and strings refused) and their inclusive bounds; ``final_exploration``,
+``rollin_lateral`` and ``epsilon_inactive`` may be None."""
 
 _CHOICES: dict[str, tuple[str, ...]] = {
     "prior": PRIORS,

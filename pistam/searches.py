@@ -33,12 +33,6 @@ def epsilon_at(config: Config, iteration: int) -> float:
     return config.epsilon if config.epsilon_schedule == "constant" else config.epsilon / iteration
 
 
-def epsilon_inactive_at(config: Config) -> float | None:
-    """ε for the actions θ has no mixture for (f_a = 0): ε itself under "decay-active", else None (the
-    iteration's ε, as for every other action)."""
-    return config.epsilon if config.epsilon_schedule == "decay-active" else None
-
-
 def legal_function(
     algorithm: str,
     theta: Theta | None,
@@ -118,7 +112,7 @@ def search_state(
             epsilon=epsilon,
             rng=rng,
             top=config.afforded_top,
-            epsilon_inactive=epsilon_inactive_at(config),
+            epsilon_inactive=config.epsilon_inactive,
         ),
         rng,
         horizon=config.horizon,

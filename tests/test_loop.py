@@ -252,14 +252,13 @@ def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     assert Config.from_json(decay.to_json()).epsilon_schedule == "decay"
 
 
-def test_decay_active_decays_epsilon_only_for_the_actions_theta_has_seen():
-    from pistam.loop import epsilon_at, epsilon_inactive_at
-
-    active = Config(epsilon=0.3, epsilon_schedule="decay-active")
-    assert [epsilon_at(active, i) for i in (1, 2, 3)] == [0.3, 0.3 / 2, 0.3 / 3]
-    assert epsilon_inactive_at(active) == 0.3
-    assert epsilon_inactive_at(Config(epsilon_schedule="decay")) is None
-    assert epsilon_inactive_at(Config(epsilon_schedule="constant")) is None
+def test_epsilon_inactive_is_none_by_default_and_a_probability():
+    assert Config().epsilon_inactive is None
+    assert Config(epsilon_inactive=1.0).epsilon_inactive == 1.0
+    assert Config.from_json(Config(epsilon_inactive=0.3).to_json()).epsilon_inactive == 0.3
+    for bad in (1.5, -0.1, True, "0.3"):
+        with pytest.raises(ValueError, match="epsilon_inactive"):
+            Config(epsilon_inactive=bad)
 
 
 def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
@@ -287,7 +286,7 @@ def test_a_search_of_iteration_i_with_decay_legalises_with_epsilon_over_i():
         assert np.array_equal(a.actions, b.actions) and np.array_equal(a.values, b.values)
 
 
-def test_decay_active_keeps_epsilon_for_the_actions_theta_has_no_data_of():
+def test_epsilon_inactive_is_the_chance_of_the_actions_theta_has_no_data_of():
     from pistam.datasets import config_dataset
     from pistam.env.simulator import HandoverSimulator
     from pistam.loop import fit_models, search_state
@@ -306,7 +305,7 @@ def test_decay_active_keeps_epsilon_for_the_actions_theta_has_no_data_of():
     def random_expansions(c, theta):
         return [search_state(sim, c, "pistam", theta, iteration=3, t=t).expanded_random for t in range(1, 6)]
 
-    active = config.replace(epsilon_schedule="decay-active")
+    active = config.replace(epsilon_inactive=0.3)
     assert random_expansions(active, full) == random_expansions(config, full)  # no inactive action: no change
     assert sum(random_expansions(active, partial)) > sum(random_expansions(config, partial))
 
