@@ -57,6 +57,8 @@ def _config(args: argparse.Namespace):
         changes["policy"] = args.policy
     if getattr(args, "theta_data", None):
         changes["theta_data"] = args.theta_data
+    if getattr(args, "epsilon_inactive", None) is not None:
+        changes["epsilon_inactive"] = args.epsilon_inactive
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -259,6 +261,12 @@ def _add_run_commands(sub) -> None:
         p.add_argument("--policy", choices=POLICIES, help="the classifier π (default: the config's, gmm)")
         p.add_argument(
             "--theta-data", choices=DATA_CHOICES, help="what θ is fitted on (default: the config's, searched)"
+        )
+        p.add_argument(
+            "--epsilon-inactive",
+            type=float,
+            metavar="P",
+            help="ε for the actions θ has no mixture for (default: the config's, None: the iteration's ε)",
         )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")

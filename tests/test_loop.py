@@ -232,6 +232,11 @@ def test_cli_theta_data_flag_sets_what_theta_is_fitted_on(capsys):
     assert _config(parser.parse_args(["reproduce", "--theta-data", "all"])).theta_data == "all"
     assert _config(parser.parse_args(["train", "--quick", "--theta-data", "searched"])).theta_data == "searched"
     assert _config(parser.parse_args(["reproduce"])).theta_data == Config().theta_data
+    assert _config(parser.parse_args(["reproduce", "--epsilon-inactive", "1"])).epsilon_inactive == 1.0
+    assert _config(parser.parse_args(["reproduce", "--epsilon-inactive", "0"])).epsilon_inactive == 0.0
+    assert _config(parser.parse_args(["reproduce"])).epsilon_inactive is None
+    with pytest.raises(ValueError, match="epsilon_inactive"):
+        _config(parser.parse_args(["reproduce", "--epsilon-inactive", "2"]))
     with pytest.raises(SystemExit):
         parser.parse_args(["reproduce", "--theta-data", "d0"])
     assert "invalid choice: 'd0'" in capsys.readouterr().err
