@@ -55,8 +55,12 @@ class Config:
     """ε for the actions θ_{i-1} has no mixture for (f_a = 0: fewer than two of D's pairs, and with
     ``theta_data`` "searched" no search has chosen the action yet), in every iteration (None: the iteration's ε,
     as for every other action, the paper). ε's decay stands for θ's growing confidence, and θ has none in an
-    action it has no data of. Measured over seeds 0–3 (π-STAM's π_3, README): 0.3 gives 0.601 ± 0.038 with 10
-    handovers in 40 against 0.619 ± 0.047 with 11 for None."""
+    action it has no data of; at iteration 3 of the default run θ_2 had no mixture for closing the left hand,
+    the nearer one at 42 of the 49 searched states with a hand within grasp reach. Measured over seeds 0–3
+    (π-STAM's π_3, README): with the GMM, 0.3 gives 0.601 ± 0.038 with 10 handovers in 40 and 1.0 (always
+    legal) 0.564 ± 0.039 with 3, against 0.619 ± 0.047 with 11 for None, which stays the default; with
+    gradient boosting as π, 1.0 gives 0.720 ± 0.031 with 25 (every seed ≥ 5/10), against 0.728 ± 0.037 with 17
+    with θ on all of D, so the gradient-boosting run uses 1.0."""
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
