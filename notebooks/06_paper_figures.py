@@ -22,7 +22,7 @@ import pandas as pd
 from pistam.config import Config
 from pistam.experiment import TABLES, reproduce
 from pistam.figures import figure_expanded, figure_heatmaps, figure_rewards, figure_social_rule, figure_time
-from pistam.heatmaps import paper_maps, paper_statements, world_gains
+from pistam.heatmaps import config_world_gains, paper_maps, paper_statements
 from pistam.sta import Theta
 
 run = Path(RUN)
@@ -78,7 +78,7 @@ fig
 # true and θ_N holds it there. A statement can only be learnt where the world makes it true.
 
 # %%
-world = world_gains(config.make_env())
+world = config_world_gains(config)
 pd.DataFrame(paper_statements(maps.heatmaps, maps.action_names, world))
 
 # %% [markdown]

@@ -261,9 +261,9 @@ def _write_results(config: Config, out_dir: Path, runs: dict, figures: bool, lad
     statement_rows = None
     if "pistam" in runs:
         from pistam.env import ACTION_NAMES
-        from pistam.heatmaps import affordance_heatmaps, paper_statements, world_gains
+        from pistam.heatmaps import affordance_heatmaps, config_world_gains, paper_statements
 
-        world = world_gains(config.make_env())
+        world = config_world_gains(config)
         statement_rows = paper_statements(affordance_heatmaps(runs["pistam"].theta), ACTION_NAMES, world)
         artifacts.write_parquet(pd.DataFrame(statement_rows), out_dir / "heatmap_statements.parquet")
     table = None

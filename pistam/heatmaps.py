@@ -317,6 +317,25 @@ def world_gains(
     return WorldGains(gains, ~np.isnan(gains[0]), x, y)
 
 
+_WORLD_GAINS: dict[tuple, WorldGains] = {}
+
+
+def config_world_gains(config: Config) -> WorldGains:
+    """``world_gains`` of the world ``config`` describes, on the default grid, computed once per process for
+    each ``Config.world`` (the gains depend on nothing else); its arrays are read-only."""
+    key = config.world
+    if key not in _WORLD_GAINS:
+        env = config.make_env()
+        try:
+            world = world_gains(env)
+        finally:
+            env.close()
+        for array in (world.gains, world.valid, world.x, world.y):
+            array.setflags(write=False)
+        _WORLD_GAINS[key] = world
+    return _WORLD_GAINS[key]
+
+
 # ----------------------------------------------------------------------------- the paper's statements
 
 

@@ -1,8 +1,10 @@
 """Behaviour of pistam.figures: the PNGs of a quick ``reproduce`` and the panels each figure function draws."""
 
 import sys
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from matplotlib import image as plt_image
 from matplotlib.colors import to_rgba
@@ -182,7 +184,11 @@ def test_write_figures_draws_given_maps_without_fitting_anything(experiment, tmp
         raise AssertionError("write_figures fitted a model although it was given the maps")
 
     monkeypatch.setattr(heatmaps, "fit_models", refuse)
-    written = figures.write_figures(tmp_path, tables=exp.tables, runs={}, config=config, ladder=exp.ladder, maps=maps)
+    out_dir = Path(exp.figures["rewards"]).parent.parent
+    statements = pd.read_parquet(out_dir / "heatmap_statements.parquet").to_dict("records")  # with the world's
+    written = figures.write_figures(
+        tmp_path, tables=exp.tables, runs={}, config=config, ladder=exp.ladder, maps=maps, statements=statements
+    )
     for name in figures.FIGURES:  # the same pixels as the figures reproduce wrote from θ_N and config
         np.testing.assert_array_equal(plt_image.imread(written[name]), plt_image.imread(exp.figures[name]))
     with pytest.raises(ValueError, match="runs is empty"):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pistam import heatmaps
+from pistam.config import Config
 from pistam.env import ACTION_NAMES, FEATURE_INDEX, HandoverEnv
 from pistam.heatmaps import (
     FAR_DISTANCE,
@@ -123,6 +124,25 @@ def test_the_world_affords_what_gains_at_least_half_the_best_gain():
     assert not world.afforded[:, 0, 1].any()
     invalid = heatmaps.WorldGains(gains, np.array([[False, True]]), world.x, world.y)
     assert not invalid.afforded[:, 0, 0].any()
+
+
+def test_a_config_s_world_gains_are_computed_once_per_world_and_read_only(monkeypatch):
+    calls = []
+    real = heatmaps.world_gains
+
+    def counted(env, **kwargs):
+        calls.append(env.model.opt.timestep)
+        return real(env, extent=(-0.25, -0.20, 0.0, 0.05), cell=0.05)
+
+    monkeypatch.setattr(heatmaps, "world_gains", counted)
+    monkeypatch.setattr(heatmaps, "_WORLD_GAINS", {})
+    config = Config()
+    first = heatmaps.config_world_gains(config)
+    assert heatmaps.config_world_gains(config.replace(seed=5, policy="random_forest")) is first
+    other = heatmaps.config_world_gains(config.replace(physics_timestep=0.002, physics_substeps=50))
+    assert other is not first and calls == [0.004, 0.002]
+    with pytest.raises(ValueError, match="read-only"):
+        first.gains[0, 0, 0] = 1.0
 
 
 def test_the_world_cannot_start_next_to_the_ball(world_env):
