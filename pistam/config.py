@@ -135,7 +135,8 @@ class Config:
     against 0.654 ± 0.025 (7) with "all", and body-forward is afforded in 13–29 of the 36 far heat-map cells
     against 2–16 (README, "The roll-in mixture and θ's data"). With gradient boosting as π it goes the other
     way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
-    (README, "With histogram gradient boosting as π"), so that run is made with ``--theta-data all``."""
+    (README, "With histogram gradient boosting as π"; earlier physics). With the current physics the searched
+    pairs and ``epsilon_inactive`` 1 give it 25 handovers in 40 against 17 for "all", and that run is made so."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
