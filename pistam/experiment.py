@@ -371,9 +371,9 @@ def _statements_markdown(statements: pd.DataFrame) -> str:
     """The paper's heat-map statements on θ_N of π-STAM and the cells where each holds; with the world's own
     answer (``pistam.heatmaps.world_gains``) when the table has it."""
     world = "world_cells" in statements
-    header = "| heat-map statement (θ_N of π-STAM) | action | cells where it holds |"
-    rows = [header + (" true of the world (one step) | θ holds it there |" if world else ""), "|---|---|---|"]
-    rows[1] += "---|---|" if world else ""
+    columns = ["heat-map statement (θ_N of π-STAM)", "action", "cells where it holds"]
+    columns += ["true of the world (one step)", "θ holds it there"] if world else []
+    rows = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     for r in statements.itertuples():
         line = f"| {r.statement} | {r.action} | {r.holds}/{r.cells} ({r.fraction:.0%}) |"
         if world:

@@ -311,7 +311,7 @@ def world_gains(
             start = env.get_state()
             rewards = np.empty(N_ACTIONS)
             for a in range(N_ACTIONS):
-                env.set_state(start)
+                env.set_state(start, check=False)  # the env's own snapshot, just taken
                 rewards[a] = env.step(a)[1]
             gains[:, i, j] = rewards - rewards[NULL_ACTION]
     return WorldGains(gains, ~np.isnan(gains[0]), x, y)
@@ -388,6 +388,7 @@ def paper_statements(maps: list[HeatMap], action_names, world: WorldGains | None
     index = {name: k for k, name in enumerate(action_names)}
     if world is not None and not (np.array_equal(world.x, maps[0].x) and np.array_equal(world.y, maps[0].y)):
         raise ValueError("world gains and heat-maps must be on the same grid of cells")
+    world_afforded = None if world is None else world.afforded
     rows = []
     for name, action, wanted in STATEMENTS:
         region, a = regions[name], index[action]
@@ -400,7 +401,7 @@ def paper_statements(maps: list[HeatMap], action_names, world: WorldGains | None
             fraction=float(holds[region].mean()),
         )
         if world is not None:
-            true_of_world = region & world.valid & (world.afforded[a] == wanted)
+            true_of_world = region & world.valid & (world_afforded[a] == wanted)
             row.update(world_cells=int(true_of_world.sum()), holds_where_world=int(holds[true_of_world].sum()))
         rows.append(row)
     return rows

@@ -21,7 +21,6 @@ class ArmKinematics:
         self.dof_adr = np.array([model.jnt_dofadr[j] for j in self.joints])
         self.lo, self.hi = model.jnt_range[self.joints, 0], model.jnt_range[self.joints, 1]
         self.base_body = model.body("base").id
-        self._damped: dict[float, np.ndarray] = {}
 
     def reach(
         self,
@@ -33,7 +32,13 @@ class ArmKinematics:
         damping: float = 0.02,
         tolerance: float = 5e-4,
     ) -> np.ndarray:
-        """Joint targets that move the grasp site by ``step_base`` (m, base frame); see ``reach_targets``."""
+        """Joint targets of the arm that move its grasp site by ``step_base`` (m, base frame).
+
+        ``scratch`` holds the posture to start from (its ``qpos``, overwritten here) and ``q`` the arm's
+        commanded angles. Damped least squares from ``q`` with the base pose of ``scratch``, until the grasp
+        point is within ``tolerance`` of the target or stops getting closer; joint limits are respected by
+        clipping, so an unreachable target moves the hand as far as it can.
+        """
         m, s, site, adrs = self.model, scratch, self.site, self.qpos_adr
         s.qpos[adrs] = q
         mujoco.mj_kinematics(m, s)
@@ -41,9 +46,7 @@ class ArmKinematics:
         site_xpos = s.site_xpos
         target = site_xpos[site] + base_rot @ step_base
         jac = np.zeros((3, m.nv))
-        damped = self._damped.get(damping)
-        if damped is None:
-            damped = self._damped[damping] = damping**2 * np.eye(3)
+        damped = damping**2 * np.eye(3)
         previous = math.inf
         for _ in range(iterations):
             err = target - site_xpos[site]
@@ -59,26 +62,3 @@ class ArmKinematics:
             s.qpos[adrs] = q
             mujoco.mj_kinematics(m, s)
         return q
-
-
-def reach_targets(
-    model: mujoco.MjModel,
-    scratch: mujoco.MjData,
-    joints: list[int],
-    q: np.ndarray,
-    site: int,
-    step_base: np.ndarray,
-    *,
-    iterations: int = 30,
-    damping: float = 0.02,
-    tolerance: float = 5e-4,
-) -> np.ndarray:
-    """Joint targets of one arm that move its grasp ``site`` by ``step_base`` (m, base frame).
-
-    ``scratch`` holds the posture to start from (its ``qpos``, overwritten here), ``joints`` are the arm's four
-    joint ids and ``q`` their commanded angles. Damped least squares from ``q`` with the base pose of
-    ``scratch``, until the grasp point is within ``tolerance`` of the target or stops getting closer; joint
-    limits are respected by clipping, so an unreachable target moves the hand as far as it can.
-    """
-    arm = ArmKinematics(model, joints, site)
-    return arm.reach(scratch, q, step_base, iterations=iterations, damping=damping, tolerance=tolerance)
