@@ -165,6 +165,10 @@ class Config:
     seed (Δ's: 0, 37, 0, 40), but π_3 completes 4 handovers in 40 (Δ's: 11) and body-forward far holds at 9–12
     of 18 cells (Δ's: 12–17); 0.15 m scores 0.660 ± 0.048 with 7 handovers (Δ's 0.619 ± 0.047 with 11). Each
     costs handovers, so None stays the default."""
+    rollins_wide: int | None = None
+    """How many of each iteration's roll-ins start within ±``rollin_lateral`` (the last ones; the others start
+    from Δ itself), None: all of them. Only with ``rollin_lateral`` set. A few wide roll-ins put searched
+    states on both sides of the ball while most of the data still comes from where the trials start."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -225,6 +229,14 @@ class Config:
                 continue
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
             need(ok and low <= value <= high, name, f"a finite number in [{low}, {high}]")
+        if self.rollins_wide is not None:
+            ok = isinstance(self.rollins_wide, int) and not isinstance(self.rollins_wide, bool)
+            need(
+                ok and 0 <= self.rollins_wide <= self.rollins,
+                "rollins_wide",
+                f"None or an int in [0, rollins = {self.rollins}]",
+            )
+            need(self.rollin_lateral is not None, "rollins_wide", "None when rollin_lateral is None")
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
         need(self.policy_reg_covar > 0.0, "policy_reg_covar", "> 0")
         need(self.rho > 0.0, "rho", "> 0")

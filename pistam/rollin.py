@@ -29,10 +29,18 @@ def sample(policy, obs: np.ndarray, rng: np.random.Generator) -> int:
     return int(policy.classes_[rng.choice(len(proba), p=proba)])
 
 
-def rollin_reset(env: HandoverEnv, config: Config, seed: int) -> np.ndarray:
-    """A roll-in's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
-    the same seed) when that is set."""
+def is_wide(config: Config, k: int) -> bool:
+    """Whether roll-in k (0-based) of an iteration starts within ±``config.rollin_lateral``: with it set, the
+    last ``config.rollins_wide`` roll-ins do (all of them when that is None)."""
     if config.rollin_lateral is None:
+        return False
+    return config.rollins_wide is None or k >= config.rollins - config.rollins_wide
+
+
+def rollin_reset(env: HandoverEnv, config: Config, seed: int, k: int) -> np.ndarray:
+    """Roll-in k's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
+    the same seed) when the roll-in is wide (``is_wide``)."""
+    if not is_wide(config, k):
         return env.reset(seed=seed)[0]
     lateral = lateral_rng(seed).uniform(-1.0, 1.0) * config.rollin_lateral
     return env.reset(seed=seed, options={"lateral": float(lateral)})[0]
@@ -46,13 +54,14 @@ def rollin(env: HandoverEnv, policy, config: Config, watch: Watch) -> list[tuple
     rng = rollin_rng(config.seed, i)
     starts = []
     for t in range(1, config.rollin_steps * config.rollins + 1):
+        k = (t - 1) // config.rollin_steps
         if (t - 1) % config.rollin_steps == 0:
-            obs = rollin_reset(env, config, start_seed(config.seed, i, (t - 1) // config.rollin_steps))
+            obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
         action = sample(policy, obs, rng)
         obs, reward, terminated, truncated, _ = env.step(action)
         watch.rollin_step(t=t, features=obs, action=action, reward=reward)
         if terminated or truncated:
-            obs = rollin_reset(env, config, int(rng.integers(1 << 31)))
+            obs = rollin_reset(env, config, int(rng.integers(1 << 31)), k)
         starts.append((t, env.get_state()))
     return starts
 
@@ -66,7 +75,7 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     env = search_env(config)
     sim = HandoverSimulator(env)
     rng = rollin_rng(config.seed, i, k)
-    obs = rollin_reset(env, config, start_seed(config.seed, i, k))
+    obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
     steps, result = [], None
     for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
         action = sample(policy, obs, rng)
@@ -74,7 +83,7 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
             action = int(result.actions[0])
         obs, reward, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
-            obs = rollin_reset(env, config, int(rng.integers(1 << 31)))
+            obs = rollin_reset(env, config, int(rng.integers(1 << 31)), k)
         snapshot = env.get_state()
         result = search_state(
             sim, config, task.algorithm, task.theta, iteration=i, t=t, policy=policy, record_trace=task.record_trace

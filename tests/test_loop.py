@@ -384,9 +384,9 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     lateral = []
     for seed in range(12):
         delta = env.reset(seed=seed)[0]
-        assert np.array_equal(rollin_reset(env, Config.quick(), seed), delta)
-        start = rollin_reset(env, wide, seed)
-        assert np.array_equal(start, rollin_reset(env, wide, seed))  # the seed alone decides
+        assert np.array_equal(rollin_reset(env, Config.quick(), seed, 0), delta)
+        start = rollin_reset(env, wide, seed, 0)
+        assert np.array_equal(start, rollin_reset(env, wide, seed, 5))  # the seed alone decides
         assert start[x] == delta[x] and start[yaw] == delta[yaw] and abs(delta[y]) <= 0.05 + 1e-9
         lateral.append(start[y])
     assert max(np.abs(lateral)) <= 0.3 and max(np.abs(lateral)) > 0.15 and min(lateral) < 0 < max(lateral)
@@ -396,7 +396,39 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
         run(config, "pistam", progress=False, observer=log)
         for k in range(2):
             t = k * config.rollin_steps + 1
-            rollin_reset(env, config, start_seed(config.seed, 1, k))
+            rollin_reset(env, config, start_seed(config.seed, 1, k), k)
             after = env.step(log.steps[(1, t)])[0]
             assert np.allclose(log.features[(1, t)], after)
-            assert abs(after[y] - rollin_reset(env, config, start_seed(config.seed, 1, k))[y]) < 0.05
+            assert abs(after[y] - rollin_reset(env, config, start_seed(config.seed, 1, k), k)[y]) < 0.05
+
+
+def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
+    """``rollins_wide`` W: of R roll-ins, the last W start within ±``rollin_lateral``, the first R − W from Δ
+    itself; None widens all of them. Both roll-in paths (β = 0 and β > 0) start there."""
+    from pistam.env import FEATURE_INDEX
+    from pistam.rollin import is_wide, rollin_reset
+    from pistam.seeds import start_seed
+
+    wide = Config.quick(rollin_lateral=0.3, rollins=3)
+    assert [is_wide(wide, k) for k in range(3)] == [True] * 3
+    assert [is_wide(wide.replace(rollins_wide=1), k) for k in range(3)] == [False, False, True]
+    assert [is_wide(wide.replace(rollins_wide=0), k) for k in range(3)] == [False] * 3
+    assert [is_wide(Config.quick(rollins=3), k) for k in range(3)] == [False] * 3
+    env = wide.make_env()
+    y = FEATURE_INDEX["base_y"]
+    mixed = wide.replace(rollins_wide=1)
+    moved = [seed for seed in range(6) if rollin_reset(env, mixed, seed, 2)[y] != env.reset(seed=seed)[0][y]]
+    assert len(moved) == 6
+    for seed in range(6):
+        for k in (0, 1):
+            assert np.array_equal(rollin_reset(env, mixed, seed, k), env.reset(seed=seed)[0])
+        assert np.array_equal(rollin_reset(env, mixed, seed, 2), rollin_reset(env, wide, seed, 0))
+    for beta in (0.0, 1.0):
+        config = mixed.replace(rollin_steps=2, iterations=1, rollin_expert=beta, record=False)
+        log = _RollinLog()
+        run(config, "pistam", progress=False, observer=log)
+        for k in range(3):
+            start = rollin_reset(env, config, start_seed(config.seed, 1, k), k)
+            after = env.step(log.steps[(1, k * config.rollin_steps + 1)])[0]
+            assert np.allclose(log.features[(1, k * config.rollin_steps + 1)], after)
+            assert (start[y] != env.reset(seed=start_seed(config.seed, 1, k))[0][y]) == (k == 2)
