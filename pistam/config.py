@@ -168,7 +168,12 @@ class Config:
     rollins_wide: int | None = None
     """How many of each iteration's roll-ins start within ±``rollin_lateral`` (the last ones; the others start
     from Δ itself), None: all of them. Only with ``rollin_lateral`` set. A few wide roll-ins put searched
-    states on both sides of the ball while most of the data still comes from where the trials start."""
+    states on both sides of the ball while most of the data still comes from where the trials start. Measured
+    over seeds 0–3 with ±25 cm (π-STAM's π_3, README "The heat-map statements against the world's own
+    expert"): 2 of 6 wide score 0.666 ± 0.040 with 3 handovers in 40, 2 more roll-ins from ±25 cm beside Δ's
+    6 score 0.652 ± 0.043 with 12 (Δ's alone 0.619 ± 0.047 with 11); head-right on the left holds on seed 0
+    with neither (0 of 50 cells): the 70 searched states on the left have the body turned towards the ball,
+    none is labelled H-R."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
