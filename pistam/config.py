@@ -194,6 +194,11 @@ class Config:
     badly, a few per class less so)."""
     reg_covar: float = 1e-2
     """Covariance regularisation of θ's Gaussians (Eq. 3), in standardised feature units."""
+    theta_shrinkage: float = 0.0
+    """κ, pseudo-samples of unit variance that pull each of θ's Gaussians towards the data's own spread,
+    Σ ← (N Σ + κ I) / (N + κ) in standardised units (0: maximum likelihood, Eq. 3). An action chosen at a few
+    states gets a mixture about as wide as the data instead of a near-delta around them (closing a hand, the
+    task's last action, has 4–14 labels in a run); an action chosen at hundreds keeps its own."""
     policy_reg_covar: float = 1e-2
     """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units (the same as θ's
     by default). Refitted on the final datasets of runs (``benchmarks/refit_grid.py``, README), 0.1 gave a
@@ -360,6 +365,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "final_exploration": (0.0, 100.0),
     "rho": (0.0, 1_000.0),
     "reg_covar": (0.0, 100.0),
+    "theta_shrinkage": (0.0, 10_000.0),
     "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
     "rollin_lateral": (0.0, 0.5),

@@ -158,6 +158,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         reg_covar=config.reg_covar,
         encoding="" if config.theta_encoding == "raw" else config.theta_encoding,
         joint=config.affordance == "joint",
+        shrinkage=config.theta_shrinkage,
         seed=theta_seed(config.seed, iteration),
     )
     return policy, theta

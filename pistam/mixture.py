@@ -53,6 +53,7 @@ def fit_mixtures(
     min_samples: int,
     min_samples_per_component: int,
     rng: np.random.Generator,
+    shrinkage: float = 0.0,
 ) -> Mixtures:
     """Fit one mixture per class on standardised data by maximum likelihood (Eq. 3).
 
@@ -67,6 +68,11 @@ def fit_mixtures(
     keeps features that are binary or constant within a class non-singular.
     One seed per class is drawn from ``rng`` up front, so class ``j`` gets the same
     seed whatever happens to the others.
+
+    ``shrinkage`` κ > 0 then pulls every component's covariance towards the data's
+    own spread (the identity, in standardised units) as κ pseudo-samples would:
+    ``Σ ← (N_k Σ + κ I) / (N_k + κ)`` with ``N_k`` the component's share of the
+    class's samples (``shrink_covariances``). 0 keeps the maximum-likelihood fit.
     """
     d = z.shape[1]
     weights = np.zeros((n_classes, k_max))
@@ -102,7 +108,26 @@ def fit_mixtures(
         means[j, :k] = best.means_
         prec[j, :k] = best.precisions_cholesky_
         n_components[j] = k
+    if shrinkage > 0:
+        active = n_components > 0
+        counts = weights[active] * n_samples[active, None]
+        prec[active] = shrink_covariances(prec[active], counts, shrinkage)
     return Mixtures(weights, means, prec, n_components, n_samples)
+
+
+def shrink_covariances(precisions_cholesky: np.ndarray, counts: np.ndarray, shrinkage: float) -> np.ndarray:
+    """Precision Cholesky factors (sklearn's convention, ``(..., D, D)``) of ``(N Σ + κ I) / (N + κ)``, where
+    ``Σ`` is the covariance each factor stands for and ``N`` the matching entry of ``counts (...)`` (κ =
+    ``shrinkage`` pseudo-samples of unit variance: the posterior mean of a conjugate prior centred on the
+    identity). A padding component (count 0) becomes the identity."""
+    p = np.asarray(precisions_cholesky, dtype=np.float64)
+    eye = np.eye(p.shape[-1])
+    precision = p @ np.swapaxes(p, -1, -2)
+    covariance = np.linalg.inv(precision)
+    n = np.asarray(counts, dtype=np.float64)[..., None, None]
+    shrunk = (n * covariance + shrinkage * eye) / (n + shrinkage)
+    chol = np.linalg.cholesky(shrunk)
+    return np.swapaxes(np.linalg.inv(chol), -1, -2)
 
 
 class _Prepared(NamedTuple):

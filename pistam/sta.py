@@ -192,6 +192,7 @@ def fit_theta(
     encoding: str = "",
     bit_smoothing: float = 1e-4,
     joint: bool = False,
+    shrinkage: float = 0.0,
     seed: int,
 ) -> Theta:
     """Fit the affordance signature: one mixture per action (Eq. 3).
@@ -206,6 +207,10 @@ def fit_theta(
     ``joint`` False gives the paper's f_a(s) = p(s | a), each action's mixture normalised on its own states;
     True scales each action's mixture weights by its share of the labels, n_a / n, so that f_a(s) = p(s, a)
     and Eq. 2 compares actions as a classifier would (λ = ½ max_a p(a | s) · p(s)).
+
+    ``shrinkage`` κ pulls each component's covariance towards unit variance as κ pseudo-samples would
+    (``pistam.mixture.shrink_covariances``): an action seen at a handful of states gets a mixture about as wide
+    as the data, one seen at hundreds keeps its own. 0: maximum likelihood (Eq. 3).
     """
     states, actions = _check_fit_inputs(states, actions, action_names, feature_names)
     mps = min_samples_per_component
@@ -214,6 +219,8 @@ def fit_theta(
             "k_max, min_samples, min_samples_per_component must be >= 1 and reg_covar > 0, "
             f"got {k_max}, {min_samples}, {mps}, {reg_covar}"
         )
+    if not (isinstance(shrinkage, (int, float)) and 0.0 <= shrinkage < np.inf):
+        raise ValueError(f"shrinkage must be a finite number >= 0, got {shrinkage!r}")
     if encoding not in ENCODINGS:
         raise ValueError(f"encoding must be one of {ENCODINGS}, got {encoding!r}")
     a = len(action_names)
@@ -223,7 +230,8 @@ def fit_theta(
         bit_log_p = bernoulli_log_p(bits, actions.astype(np.int64), a, smoothing=bit_smoothing)
     shift, scale = standardisation(continuous)
     kw = dict(k_max=k_max, reg_covar=reg_covar, min_samples=min_samples, rng=np.random.default_rng(seed))
-    mix = fit_mixtures((continuous - shift) / scale, actions.astype(np.int64), a, **kw, min_samples_per_component=mps)
+    z = (continuous - shift) / scale
+    mix = fit_mixtures(z, actions.astype(np.int64), a, **kw, min_samples_per_component=mps, shrinkage=shrinkage)
     if joint:
         share = np.bincount(actions.astype(np.int64), minlength=a) / len(actions)
         mix = mix._replace(weights=mix.weights * share[:, None])

@@ -50,6 +50,7 @@ CONFIG_CASES = [
     ("theta_data", "d0", "theta_data must be one of"),
     ("class_weight", None, "class_weight must be one of"),
     ("rollins_wide", 1, "rollins_wide must be None when rollin_lateral is None"),
+    ("theta_shrinkage", -0.5, "theta_shrinkage must be a finite number in"),
 ]
 
 

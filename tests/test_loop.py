@@ -432,3 +432,27 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
             after = env.step(log.steps[(1, k * config.rollin_steps + 1)])[0]
             assert np.allclose(log.features[(1, k * config.rollin_steps + 1)], after)
             assert (start[y] != env.reset(seed=start_seed(config.seed, 1, k))[0][y]) == (k == 2)
+
+
+def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
+    """``Config.theta_shrinkage`` κ: θ_i is ``fit_theta(..., shrinkage=κ)`` of the same pairs, the policy is the
+    same as with κ = 0."""
+    from pistam.datasets import config_dataset
+    from pistam.env import ACTION_NAMES, FEATURE_NAMES
+    from pistam.loop import fit_models
+    from pistam.seeds import theta_seed
+    from pistam.sta import fit_theta
+
+    config = Config.quick()
+    d0 = config_dataset(config)
+    plain_policy, plain = fit_models(d0, config, 1)
+    policy, shrunk = fit_models(d0, config.replace(theta_shrinkage=10.0), 1)
+    x, y = d0.loc[:, list(FEATURE_NAMES)].to_numpy(), d0["action"].to_numpy()
+    np.testing.assert_array_equal(policy.predict_proba(x), plain_policy.predict_proba(x))
+    assert not np.array_equal(shrunk.precisions_cholesky, plain.precisions_cholesky)
+    np.testing.assert_array_equal(shrunk.means, plain.means)
+    direct = fit_theta(
+        x, y, action_names=ACTION_NAMES, feature_names=FEATURE_NAMES, k_max=config.k_max, reg_covar=config.reg_covar,
+        encoding=config.theta_encoding, shrinkage=10.0, seed=theta_seed(config.seed, 1),
+    )  # fmt: skip
+    np.testing.assert_array_equal(shrunk.precisions_cholesky, direct.precisions_cholesky)

@@ -361,6 +361,57 @@ def test_a_one_sample_class_is_a_gaussian_of_covariance_reg_covar_at_its_point()
     assert at - off == pytest.approx(0.5 * 0.2**2 / reg)
 
 
+def test_shrinkage_is_the_pseudo_sample_blend_of_each_covariance_with_the_identity():
+    """shrink_covariances: the factors stand for (N Σ + κ I) / (N + κ); N = 0 gives I, N → ∞ leaves Σ."""
+    from pistam.mixture import shrink_covariances
+
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(3, 4, 4))
+    cov = a @ a.transpose(0, 2, 1) + 0.1 * np.eye(4)
+    factors = np.linalg.inv(np.linalg.cholesky(cov)).transpose(0, 2, 1)  # sklearn's: precision = P Pᵀ
+    out = shrink_covariances(factors, np.array([0.0, 3.0, 1e15]), 5.0)
+    covariance = np.linalg.inv(out @ out.transpose(0, 2, 1))
+    np.testing.assert_allclose(covariance[0], np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(covariance[1], (3.0 * cov[1] + 5.0 * np.eye(4)) / 8.0, rtol=1e-10)
+    np.testing.assert_allclose(covariance[2], cov[2], rtol=1e-8)
+    assert np.allclose(np.tril(out[1], -1), 0.0)  # still an upper-triangular factor, as sklearn keeps them
+
+
+def test_theta_shrinkage_widens_the_actions_seen_at_few_states_and_keeps_the_rest():
+    """fit_theta(shrinkage=κ): the same components, weights and means; a class of 6 states gets a covariance
+    near unit variance, one of 180 nearly keeps its own; κ = 0 is the maximum-likelihood θ, bit for bit."""
+    states, actions = _dataset()
+    few = np.r_[np.flatnonzero(actions == 0)[:6], np.flatnonzero(actions != 0)]
+    states, actions = states[few], actions[few]
+    kw = dict(action_names=A_NAMES, feature_names=F_NAMES, seed=0)
+    plain, zero, shrunk = (
+        sta.fit_theta(states, actions, **kw),
+        sta.fit_theta(states, actions, shrinkage=0.0, **kw),
+        None,
+    )
+    for field in ("weights", "means", "precisions_cholesky"):
+        np.testing.assert_array_equal(getattr(zero, field), getattr(plain, field))
+    shrunk = sta.fit_theta(states, actions, shrinkage=10.0, **kw)
+    np.testing.assert_array_equal(shrunk.means, plain.means)
+    np.testing.assert_array_equal(shrunk.weights, plain.weights)
+
+    def variances(theta, a):
+        p = np.asarray(theta.precisions_cholesky[a, 0])
+        return np.diag(np.linalg.inv(p @ p.T))
+
+    assert plain.n_samples[0] == 6 and plain.n_samples[2] == 180
+    assert (variances(plain, 0)[:2] < 0.1).all() and (variances(shrunk, 0)[:2] > 0.6).all()
+    k2 = plain.n_components[2]
+    expected = (plain.weights[2, 0] * 180 * variances(plain, 2) + 10.0) / (plain.weights[2, 0] * 180 + 10.0)
+    np.testing.assert_allclose(variances(shrunk, 2), expected, rtol=1e-9)
+    assert k2 == shrunk.n_components[2]
+    # a query far from the six states: the shrunk mixture of action 0 is many nats more affording there
+    far = np.array([[0.0, 0.3, 0.0, 1.0]])
+    assert sta.log_affordances(shrunk, far)[0, 0] > sta.log_affordances(plain, far)[0, 0] + 50
+    with pytest.raises(ValueError, match="shrinkage must be a finite number >= 0, got -1"):
+        sta.fit_theta(states, actions, shrinkage=-1.0, **kw)
+
+
 # -- validation, defaults and edge cases ---------------------------------------------------------------------
 
 
