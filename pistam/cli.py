@@ -59,6 +59,8 @@ def _config(args: argparse.Namespace):
         changes["theta_data"] = args.theta_data
     if getattr(args, "epsilon_inactive", None) is not None:
         changes["epsilon_inactive"] = args.epsilon_inactive
+    if getattr(args, "theta_shrinkage", None) is not None:
+        changes["theta_shrinkage"] = args.theta_shrinkage
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -267,6 +269,12 @@ def _add_run_commands(sub) -> None:
             type=float,
             metavar="P",
             help="ε for the actions θ has no mixture for (default: the config's, None: the iteration's ε)",
+        )
+        p.add_argument(
+            "--theta-shrinkage",
+            type=float,
+            metavar="K",
+            help="pseudo-samples pulling θ's Gaussians to unit variance (default: the config's, 10; 0: Eq. 3)",
         )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")

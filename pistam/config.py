@@ -194,11 +194,22 @@ class Config:
     badly, a few per class less so)."""
     reg_covar: float = 1e-2
     """Covariance regularisation of θ's Gaussians (Eq. 3), in standardised feature units."""
-    theta_shrinkage: float = 0.0
+    theta_shrinkage: float = 10.0
     """κ, pseudo-samples of unit variance that pull each of θ's Gaussians towards the data's own spread,
-    Σ ← (N Σ + κ I) / (N + κ) in standardised units (0: maximum likelihood, Eq. 3). An action chosen at a few
-    states gets a mixture about as wide as the data instead of a near-delta around them (closing a hand, the
-    task's last action, has 4–14 labels in a run); an action chosen at hundreds keeps its own."""
+    Σ ← (N Σ + κ I) / (N + κ) in standardised units (0: maximum likelihood, Eq. 3, the paper). An action chosen
+    at a few states gets a mixture about as wide as the data instead of a near-delta around them (closing a
+    hand, the task's last action, has 4–14 labels in a run); an action chosen at hundreds keeps its own. θ_0
+    of a prior D0 (``prior`` "eye_contact" or "demonstrations") stays Eq. 3's fit: the eye-contact rule rests
+    on log 2 between the attention bits of arm and head actions, and shrunk mixtures (κ ≥ 0.5) make H-D the
+    most afforded with eye contact. Shrinking θ_i from i = 1 on only (θ_0 of the random D0 as fitted) gave
+    0.654 ± 0.026 with 6 handovers in 40, head-right left at 4, 22, 1, 6 of 50 cells. Fitted
+    on the default run's iteration-2 pairs, θ ranks the baseline's close label at its 35 close states 13th
+    (median) with κ = 0 and 3rd with κ = 10. Measured over seeds 0–3 (π-STAM's π_3, README): κ = 10 scores
+    0.650 ± 0.051 with 9 handovers in 40 against 0.619 ± 0.047 with 11 for κ = 0, and the heat-map statements
+    hold where the world makes them true at body-forward far 18, 18, 18, 18 of 18 cells (κ = 0: 17, 15, 12,
+    14), head-right left 44, 0, 40, 0 of 50 (0, 37, 0, 40) and head-up close 4, 2, 2, 4 of 8 (1, 0, 3, 3); on
+    seed 0 alone π_3 scores 0.588 with 2/10 against 0.647 with 5/10. The baseline has no θ in its searches and
+    is unchanged."""
     policy_reg_covar: float = 1e-2
     """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units (the same as θ's
     by default). Refitted on the final datasets of runs (``benchmarks/refit_grid.py``, README), 0.1 gave a

@@ -131,7 +131,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     Both see all of D (Algorithm 1, Eq. 3), unless ``config.policy_data`` or ``config.theta_data`` is
     "searched": then, once searches have labelled states, that model is fitted on those pairs alone, not on D0's.
     θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
-    into θ through D0, and only D0's random labels are dropped.
+    into θ through D0, and only D0's random labels are dropped. θ is shrunk by ``config.theta_shrinkage``,
+    except θ_0 of a prior D0 (the paper's θ_0 "learned from a dataset" of prior knowledge: Eq. 3's fit as is).
     """
     check_dataset(dataset, FEATURE_NAMES, n_actions=N_ACTIONS)
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
@@ -158,7 +159,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         reg_covar=config.reg_covar,
         encoding="" if config.theta_encoding == "raw" else config.theta_encoding,
         joint=config.affordance == "joint",
-        shrinkage=config.theta_shrinkage,
+        shrinkage=0.0 if iteration == 0 and config.prior != "random" else config.theta_shrinkage,
         seed=theta_seed(config.seed, iteration),
     )
     return policy, theta

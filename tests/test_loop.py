@@ -435,8 +435,8 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
 
 
 def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
-    """``Config.theta_shrinkage`` κ: θ_i is ``fit_theta(..., shrinkage=κ)`` of the same pairs, the policy is the
-    same as with κ = 0."""
+    """``Config.theta_shrinkage`` κ: θ_i is ``fit_theta(..., shrinkage=κ)`` of the same pairs (θ_0 on the random
+    D0 too), θ_0 of a prior D0 is Eq. 3's maximum-likelihood fit, and the policy is the same as with κ = 0."""
     from pistam.datasets import config_dataset
     from pistam.env import ACTION_NAMES, FEATURE_NAMES
     from pistam.loop import fit_models
@@ -445,7 +445,7 @@ def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
 
     config = Config.quick()
     d0 = config_dataset(config)
-    plain_policy, plain = fit_models(d0, config, 1)
+    plain_policy, plain = fit_models(d0, config.replace(theta_shrinkage=0.0), 1)
     policy, shrunk = fit_models(d0, config.replace(theta_shrinkage=10.0), 1)
     x, y = d0.loc[:, list(FEATURE_NAMES)].to_numpy(), d0["action"].to_numpy()
     np.testing.assert_array_equal(policy.predict_proba(x), plain_policy.predict_proba(x))
@@ -456,3 +456,13 @@ def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
         encoding=config.theta_encoding, shrinkage=10.0, seed=theta_seed(config.seed, 1),
     )  # fmt: skip
     np.testing.assert_array_equal(shrunk.precisions_cholesky, direct.precisions_cholesky)
+    random_prior = fit_models(d0, config.replace(theta_shrinkage=10.0), 0)[1]
+    ml_random = fit_models(d0, config.replace(theta_shrinkage=0.0), 0)[1]
+    assert not np.array_equal(random_prior.precisions_cholesky, ml_random.precisions_cholesky)
+    eye = config.replace(prior="eye_contact")
+    eye_d0 = config_dataset(eye)
+    prior = fit_models(eye_d0, eye.replace(theta_shrinkage=10.0), 0)[1]
+    ml_prior = fit_models(eye_d0, eye.replace(theta_shrinkage=0.0), 0)[1]
+    np.testing.assert_array_equal(prior.precisions_cholesky, ml_prior.precisions_cholesky)
+    later = fit_models(eye_d0, eye.replace(theta_shrinkage=10.0), 1)[1]
+    assert not np.array_equal(later.precisions_cholesky, ml_prior.precisions_cholesky)
