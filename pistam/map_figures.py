@@ -129,7 +129,9 @@ def figure_heatmaps(
     what = "relative to the most afforded action in each cell (white line: Eq. 2's ½)" if relative else "density"
     fig.suptitle(f"Spatial affordances over base positions, 5 cm cells: {what} ({attention_word}; dashed: Δ)")
     if statements:
-        text = "   ".join(_statement_text(r) for r in statements)
+        texts = [_statement_text(r) for r in statements]
+        half = (len(texts) + 1) // 2  # two lines, so that the text stays within the figure's width
+        text = "   ".join(texts[:half]) + "\n" + "   ".join(texts[half:])
         fig.supxlabel(f"Paper Sec. V-B statements (Eq. 2's λ): {text}", fontsize=8)
     return fig, axes
 
