@@ -2,7 +2,9 @@
 # # 2 · Spatio-temporal affordances
 #
 # One Gaussian mixture per action over the state, θ(j) = ⟨π, μ, Σ⟩, fitted by maximum likelihood on the
-# states labelled with that action (Eq. 3). At a state s, f_a(s) is that mixture's density; the legal
+# states labelled with that action (Eq. 3); each covariance is then shrunk towards the data's spread by κ
+# pseudo-samples (`Config.theta_shrinkage`, 10; 0 is Eq. 3 alone), so that an action seen at a few states is
+# not a near-delta around them. At a state s, f_a(s) is that mixture's density; the legal
 # actions are those with f_a(s) > λ = ½ · max_a f_a(s) (Eq. 2), plus every other action with probability ε.
 
 # %% tags=["parameters"]
