@@ -55,6 +55,8 @@ VARIANTS: dict[str, dict] = {
     "wide-2of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2),
     "rollins-10": dict(rollins=10),
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
+    "shrink-3": dict(theta_shrinkage=3.0),
+    "shrink-30": dict(theta_shrinkage=30.0),
     "eq2-hgb": dict(afforded_top=0, epsilon_schedule="constant", policy="hist_gradient_boosting"),
     "paper-world": dict(present_reach=0.0),
     "random-rollouts": dict(rollout="random"),

@@ -66,6 +66,7 @@ __all__ = [  # the names Algorithm 1's callers use, wherever they live
     "RunStopped",
     "SearchTask",
     "aggregate_search",
+    "aggregate_searches",
     "algorithm_1",
     "epsilon_at",
     "fit_models",
@@ -216,26 +217,43 @@ def aggregate_search(
 ) -> pd.DataFrame:
     """D ← aggregate(D, D_new, ρ) for the search at roll-in step ``t`` of ``iteration`` (Algorithm 1, line 3):
     its pairs (s_{t+h−1}, a*_h), h = 1…, replace the states of D within ρ (``pistam.aggregation.aggregate``)."""
-    new = pairs_to_frame(
-        result.states,
-        result.actions,
-        FEATURE_NAMES,
-        source="uct",
-        iteration=iteration,
-        t=t,
-        h=np.arange(1, len(result.actions) + 1),
-    )
+    return aggregate_searches(dataset, [(t, result)], iteration=iteration, rho=rho)
+
+
+def aggregate_searches(
+    dataset: pd.DataFrame, searches: list[tuple[int, SearchResult]], *, iteration: int, rho: float
+) -> pd.DataFrame:
+    """``aggregate_search`` for each ``(t, result)`` of ``searches`` in turn, in one call.
+
+    The "later wins" rule makes aggregation associative: aggregating D_1, then D_2, … keeps a row iff no later
+    row of D_1, D_2, … is within ρ of it, which is aggregating their concatenation once. So the result is the
+    same frame as the search-by-search loop, at the cost of one comparison instead of one per search.
+    """
+    new = [
+        pairs_to_frame(
+            result.states,
+            result.actions,
+            FEATURE_NAMES,
+            source="uct",
+            iteration=iteration,
+            t=t,
+            h=np.arange(1, len(result.actions) + 1),
+        )
+        for t, result in searches
+    ]
+    if not new:
+        return dataset
+    new = new[0] if len(new) == 1 else pd.concat(new, ignore_index=True)
     return aggregate(dataset, new, feature_names=FEATURE_NAMES, scale=FEATURE_SCALE, rho=rho)
 
 
 def _aggregate_searched(dataset: pd.DataFrame, env: HandoverEnv, watch: Watch, searched: list, rho: float):
-    """Aggregate the labels of each ``(t, snapshot, result)`` into D in order; the observer gets each search
-    with the env at s_t (as the search saw it)."""
+    """Aggregate the labels of each ``(t, snapshot, result)`` into D in order (``aggregate_searches``); the
+    observer gets each search with the env at s_t (as the search saw it)."""
     for t, snapshot, result in searched:
         env.set_state(snapshot)
         watch.search_done(t=t, result=result)
-        dataset = aggregate_search(dataset, result, iteration=watch.iteration, t=t, rho=rho)
-    return dataset
+    return aggregate_searches(dataset, [(t, result) for t, _, result in searched], iteration=watch.iteration, rho=rho)
 
 
 class RunStopped(Exception):

@@ -466,3 +466,30 @@ def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
     np.testing.assert_array_equal(prior.precisions_cholesky, ml_prior.precisions_cholesky)
     later = fit_models(eye_d0, eye.replace(theta_shrinkage=10.0), 1)[1]
     assert not np.array_equal(later.precisions_cholesky, ml_prior.precisions_cholesky)
+
+
+def test_aggregating_an_iterations_searches_at_once_gives_the_search_by_search_dataset():
+    from types import SimpleNamespace
+
+    from pistam.datasets import config_dataset
+    from pistam.loop import aggregate_search, aggregate_searches
+
+    config = Config.quick(record=False)
+    d0 = config_dataset(config)
+    x = d0.loc[:, list(FEATURE_NAMES)].to_numpy()
+    rng = np.random.default_rng(3)
+    searches = []
+    for t in range(1, 9):  # odd t: states of D0 (which they replace); even t: near the previous search's and new
+        if t % 2:
+            states = x[rng.choice(len(x), size=3, replace=False)]
+        else:
+            states = np.concatenate([states + 0.1 * FEATURE_SCALE, x[rng.choice(len(x), size=1)] + 3 * FEATURE_SCALE])
+        searches.append((t, SimpleNamespace(states=states, actions=rng.integers(27, size=len(states)))))
+    searches.append((9, SimpleNamespace(states=np.empty((0, len(FEATURE_NAMES))), actions=np.empty(0, np.int64))))
+    one_by_one = d0
+    for t, result in searches:
+        one_by_one = aggregate_search(one_by_one, result, iteration=1, t=t, rho=config.rho)
+    at_once = aggregate_searches(d0, searches, iteration=1, rho=config.rho)
+    pd.testing.assert_frame_equal(at_once, one_by_one)
+    assert len(one_by_one) <= len(d0) - 12 + 16  # D0's states replaced, then the odd searches' own pairs
+    assert set(one_by_one["t"].dropna()) == {2, 4, 6, 8}

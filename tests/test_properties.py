@@ -83,6 +83,20 @@ def test_aggregate_keeps_the_newest_of_near_duplicates_and_never_creates_any(old
     assert list(out.tag) == ["old"] * len(kept_old) + ["new"] * len(kept_new)  # D's rows first, in order
 
 
+@FAST
+@given(states(), st.lists(states(6), max_size=4), st.data(), scale, rho)
+def test_aggregating_one_batch_after_another_is_aggregating_their_concatenation_once(old, batches, data, s, r):
+    labels = lambda n: np.asarray(data.draw(arrays(np.int64, n, elements=st.integers(0, 4))))  # noqa: E731
+    d = deduplicate(_frame(old, labels(len(old)), "old"), feature_names=NAMES, scale=s, rho=r)
+    news = [_frame(x, labels(len(x)), f"new{k}") for k, x in enumerate(batches)]
+    one_by_one = d
+    for new in news:
+        one_by_one = aggregate(one_by_one, new, feature_names=NAMES, scale=s, rho=r)
+    if news:
+        at_once = aggregate(d, pd.concat(news, ignore_index=True), feature_names=NAMES, scale=s, rho=r)
+        pd.testing.assert_frame_equal(at_once, one_by_one)
+
+
 def _cloud(data, n_actions: int) -> tuple[np.ndarray, np.ndarray]:
     counts = data.draw(st.lists(st.integers(2, 12), min_size=n_actions, max_size=n_actions))
     centres = data.draw(arrays(np.float64, (n_actions, 3), elements=st.integers(-5, 5).map(float)))
