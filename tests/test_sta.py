@@ -405,6 +405,9 @@ def test_theta_shrinkage_widens_the_actions_seen_at_few_states_and_keeps_the_res
     expected = (plain.weights[2, 0] * 180 * variances(plain, 2) + 10.0) / (plain.weights[2, 0] * 180 + 10.0)
     np.testing.assert_allclose(variances(shrunk, 2), expected, rtol=1e-9)
     assert k2 == shrunk.n_components[2]
+    small = sta.fit_theta(states, actions, shrinkage=0.5, **kw)  # any κ > 0 shrinks, however small
+    n2 = plain.weights[2, 0] * 180
+    np.testing.assert_allclose(variances(small, 2), (n2 * variances(plain, 2) + 0.5) / (n2 + 0.5), rtol=1e-9)
     # a query far from the six states: the shrunk mixture of action 0 is many nats more affording there
     far = np.array([[0.0, 0.3, 0.0, 1.0]])
     assert sta.log_affordances(shrunk, far)[0, 0] > sta.log_affordances(plain, far)[0, 0] + 50
