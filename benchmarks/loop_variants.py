@@ -57,6 +57,8 @@ VARIANTS: dict[str, dict] = {
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
     "shrink-3": dict(theta_shrinkage=3.0),
     "shrink-30": dict(theta_shrinkage=30.0),
+    "mirror-both": dict(mirror="both"),
+    "mirror-theta": dict(mirror="theta"),
     "eq2-hgb": dict(afforded_top=0, epsilon_schedule="constant", policy="hist_gradient_boosting"),
     "paper-world": dict(present_reach=0.0),
     "random-rollouts": dict(rollout="random"),

@@ -61,6 +61,8 @@ def _config(args: argparse.Namespace):
         changes["epsilon_inactive"] = args.epsilon_inactive
     if getattr(args, "theta_shrinkage", None) is not None:
         changes["theta_shrinkage"] = args.theta_shrinkage
+    if getattr(args, "mirror", None):
+        changes["mirror"] = args.mirror
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -247,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_run_commands(sub) -> None:
     """``reproduce`` and ``train``: the same flags (``train`` adds ``--algorithm``)."""
-    from pistam.config import DATA_CHOICES, POLICIES
+    from pistam.config import DATA_CHOICES, MIRRORS, POLICIES
 
     for name, helptext in (
         ("reproduce", "run π-STAM and the baseline (pistam/config.py defaults); write tables, figures, recordings"),
@@ -275,6 +277,9 @@ def _add_run_commands(sub) -> None:
             type=float,
             metavar="K",
             help="pseudo-samples pulling θ's Gaussians to unit variance (default: the config's, 10; 0: Eq. 3)",
+        )
+        p.add_argument(
+            "--mirror", choices=MIRRORS, help="which models also learn D's mirror image (default: the config's)"
         )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")

@@ -20,6 +20,7 @@ CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
 AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay")
+MIRRORS = ("none", "theta", "policy", "both")
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,11 @@ class Config:
     way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
     (README, "With histogram gradient boosting as π"; earlier physics). With the current physics the searched
     pairs and ``epsilon_inactive`` 1 give it 25 handovers in 40 against 17 for "all", and that run is made so."""
+    mirror: str = "none"
+    """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none" (Eq. 3
+    and the classifier on D as it is, the paper), "theta", "policy" or "both". The handover world is exactly
+    left–right symmetric, so (mirror(s), mirror(a)) is as true a label as (s, a): a close of the right hand
+    next to the ball teaches closing the left one where the ball is on the left. D itself is unchanged."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
@@ -399,5 +405,6 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "class_weight": CLASS_WEIGHTS,
     "affordance": AFFORDANCES,
     "epsilon_schedule": EPSILON_SCHEDULES,
+    "mirror": MIRRORS,
 }
 """String fields and their allowed values."""

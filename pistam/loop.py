@@ -37,6 +37,7 @@ from pistam.aggregation import aggregate, check_dataset, deduplicate, pairs_to_f
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
+from pistam.env.mirror import mirror_actions, mirror_states
 from pistam.evaluate import Trial, evaluate, greedy
 from pistam.events import Observer
 from pistam.experiment import SEARCH_COLUMNS, WALL_CLOCK_COLUMNS, RunResult, RunTables
@@ -134,6 +135,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
     into θ through D0, and only D0's random labels are dropped. θ is shrunk by ``config.theta_shrinkage``,
     except θ_0 of a prior D0 (the paper's θ_0 "learned from a dataset" of prior knowledge: Eq. 3's fit as is).
+    With ``config.mirror``, the chosen models see each of their pairs and its mirror image.
     """
     check_dataset(dataset, FEATURE_NAMES, n_actions=N_ACTIONS)
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
@@ -144,16 +146,18 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         searched = (dataset["source"] == "uct").to_numpy()
     rows = searched if config.policy_data == "searched" else every
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
+    policy_x, policy_y = _with_mirror(x[rows], y[rows], config.mirror in ("policy", "both"))
+    theta_x, theta_y = _with_mirror(x[theta_rows], y[theta_rows], config.mirror in ("theta", "both"))
     policy = make_policy(
         config.policy,
         k_max=config.policy_k_max,
         reg_covar=config.policy_reg_covar,
         class_weight=None if config.class_weight == "none" else config.class_weight,
         random_state=policy_seed(config.seed, iteration),
-    ).fit(x[rows], y[rows])
+    ).fit(policy_x, policy_y)
     theta = fit_theta(
-        x[theta_rows],
-        y[theta_rows],
+        theta_x,
+        theta_y,
         action_names=ACTION_NAMES,
         feature_names=FEATURE_NAMES,
         k_max=config.k_max,
@@ -164,6 +168,13 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         seed=theta_seed(config.seed, iteration),
     )
     return policy, theta
+
+
+def _with_mirror(x: np.ndarray, y: np.ndarray, mirrored: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(x, y)``, followed by their mirror images when ``mirrored`` (``Config.mirror``)."""
+    if not mirrored:
+        return x, y
+    return np.concatenate([x, mirror_states(x)]), np.concatenate([y, mirror_actions(y)])
 
 
 def improve(
