@@ -138,11 +138,18 @@ class Config:
     way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
     (README, "With histogram gradient boosting as π"; earlier physics). With the current physics the searched
     pairs and ``epsilon_inactive`` 1 give it 25 handovers in 40 against 17 for "all", and that run is made so."""
-    mirror: str = "none"
+    mirror: str = "policy"
     """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none" (Eq. 3
-    and the classifier on D as it is, the paper), "theta", "policy" or "both". The handover world is exactly
-    left–right symmetric, so (mirror(s), mirror(a)) is as true a label as (s, a): a close of the right hand
-    next to the ball teaches closing the left one where the ball is on the left. D itself is unchanged."""
+    and the classifier on D as it is, the paper), "policy" (π_i on D and its mirror image; θ_i Eq. 3 on D),
+    "theta" or "both". The handover world is exactly left–right symmetric, so (mirror(s), mirror(a)) is as
+    true a label as (s, a): a close of the right hand next to the ball teaches closing the left one where the
+    ball is on the left. D itself is unchanged. Without it π-STAM's data often hold one hand's closes and not
+    the other's (seed 0, iteration 3: 14 right-hand closes and no left-hand one; the baseline's 18 and 17).
+    Measured over seeds 0–3 (π_3, README "Mirror images of D"): "policy" scores 0.676 ± 0.051 with 19
+    handovers in 40 trials (π-STAM) and 0.700 ± 0.061 with 30 (baseline), against 0.650 ± 0.051 with 9 and
+    0.674 ± 0.069 with 23 for "none"; "both" 0.685 ± 0.054 with 16 (π-STAM, the same baseline). Head-right
+    holds on the left of the ball at 4, 25, 2, 10 of the 50 cells where the world makes it true ("none": 44,
+    0, 40, 0; "both": 1, 3, 0, 0), head-up close at 5, 3, 8, 5 of 8 ("none": 4, 2, 2, 4)."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share

@@ -116,7 +116,7 @@ def test_config_mirror_fits_the_chosen_models_on_d_and_its_mirror_image():
     from pistam.loop import fit_models
 
     frame = _pairs(12)
-    plain_policy, plain_theta = fit_models(frame, Config(), 1)
+    plain_policy, plain_theta = fit_models(frame, Config(mirror="none"), 1)
     assert plain_theta.n_samples[action_index("LH-C")] == 0
     assert action_index("LH-C") not in plain_policy.classes_
     for mirror in ("theta", "policy", "both"):
@@ -144,7 +144,7 @@ def test_the_cli_mirror_flag_sets_config_mirror(capsys):
     parser = build_parser()
     assert _config(parser.parse_args(["reproduce", "--mirror", "both"])).mirror == "both"
     assert _config(parser.parse_args(["train", "--quick", "--mirror", "theta"])).mirror == "theta"
-    assert _config(parser.parse_args(["reproduce"])).mirror == Config().mirror
+    assert _config(parser.parse_args(["reproduce"])).mirror == Config().mirror == "policy"
     with pytest.raises(SystemExit):
         parser.parse_args(["reproduce", "--mirror", "left"])
     assert "invalid choice: 'left'" in capsys.readouterr().err
