@@ -12,6 +12,8 @@ from typing import NamedTuple
 import numpy as np
 from sklearn.mixture import GaussianMixture
 
+from pistam.parallel import current_engine
+
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
 
@@ -81,6 +83,7 @@ def fit_mixtures(
     n_components = np.zeros(n_classes, dtype=np.int64)
     n_samples = np.bincount(labels, minlength=n_classes).astype(np.int64)
     seeds = rng.integers(0, 2**31 - 1, size=n_classes)
+    fitted = []  # the classes whose mixture is chosen by BIC, fitted as independent tasks
     for j in range(n_classes):
         zj = z[labels == j]
         if len(zj) < min_samples or len(zj) == 0:
@@ -92,27 +95,30 @@ def fit_mixtures(
             n_components[j] = 1
             continue
         k_cap = max(1, min(k_max, len(zj) // min_samples_per_component))
-        best, best_bic = None, np.inf
-        for k in range(1, k_cap + 1):
-            gm = GaussianMixture(
-                n_components=k,
-                covariance_type="full",
-                reg_covar=reg_covar,
-                random_state=int(seeds[j]),
-            ).fit(zj)
-            bic = gm.bic(zj)
-            if bic < best_bic:
-                best, best_bic = gm, bic
-        k = best.n_components
-        weights[j, :k] = best.weights_
-        means[j, :k] = best.means_
-        prec[j, :k] = best.precisions_cholesky_
+        fitted.append((j, (zj, k_cap, reg_covar, int(seeds[j]))))
+    results = current_engine().map(_fit_by_bic, [task for _, task in fitted])
+    for (j, _), (w, m, p) in zip(fitted, results, strict=True):
+        k = len(w)
+        weights[j, :k], means[j, :k], prec[j, :k] = w, m, p
         n_components[j] = k
     if shrinkage > 0:
         active = n_components > 0
         counts = weights[active] * n_samples[active, None]
         prec[active] = shrink_covariances(prec[active], counts, shrinkage)
     return Mixtures(weights, means, prec, n_components, n_samples)
+
+
+def _fit_by_bic(zj: np.ndarray, k_cap: int, reg_covar: float, seed: int) -> tuple[np.ndarray, ...]:
+    """One class's full-covariance mixture with 1 … ``k_cap`` components, the one of lowest BIC: its weights
+    ``(k,)``, means ``(k, D)`` and precision Cholesky factors ``(k, D, D)``. A function of its arguments alone,
+    so the classes can be fitted on any worker."""
+    best, best_bic = None, np.inf
+    for k in range(1, k_cap + 1):
+        gm = GaussianMixture(n_components=k, covariance_type="full", reg_covar=reg_covar, random_state=seed).fit(zj)
+        bic = gm.bic(zj)
+        if bic < best_bic:
+            best, best_bic = gm, bic
+    return best.weights_, best.means_, best.precisions_cholesky_
 
 
 def shrink_covariances(precisions_cholesky: np.ndarray, counts: np.ndarray, shrinkage: float) -> np.ndarray:

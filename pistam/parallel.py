@@ -91,6 +91,12 @@ def _registered(opened: Engine) -> Iterator[Engine]:
         _OPEN.remove(opened)
 
 
+def current_engine() -> Engine:
+    """The innermost open ``engine`` (a run's pool or cluster), or a sequential one when none is open: where a
+    step inside a run, such as fitting one mixture per class, can spread its independent tasks."""
+    return _OPEN[-1] if _OPEN else Engine("sequential", 1)
+
+
 @contextmanager
 def engine(workers: int | None = None, dask: str | None = None) -> Iterator[Engine]:
     """An engine for ``workers`` processes (None: every core) or for Dask ``dask`` ("local" or tcp://HOST:PORT).

@@ -7,6 +7,7 @@ from run_comparison import assert_same_runs, search_starts
 from pistam.cli import main
 from pistam.config import Config
 from pistam.datasets import config_dataset
+from pistam.env import FEATURE_NAMES
 from pistam.loop import SearchTask, fit_models, search_all
 
 
@@ -22,6 +23,34 @@ def test_search_all_is_the_same_for_one_and_two_workers(algorithm):
         assert np.array_equal(a.states, b.states) and np.array_equal(a.actions, b.actions)
         assert np.array_equal(a.values, b.values) and a.expanded_affordance == b.expanded_affordance
         assert a.rollout_steps == b.rollout_steps and len(a.trace) == len(b.trace)
+
+
+def test_the_models_fitted_inside_a_two_worker_engine_are_the_ones_fitted_in_one_process(monkeypatch):
+    """fit_mixtures spreads its classes over the open engine: the same θ and π, bit for bit, and the classes
+    really do go to the pool (at least one task per class fitted by BIC)."""
+    from pistam import mixture
+    from pistam.parallel import Engine, engine
+
+    config = Config.quick()
+    d0 = config_dataset(config)
+    policy, theta = fit_models(d0, config, 0)
+    tasks = []
+    real_map = Engine.map
+
+    def counting_map(self, function, arguments):
+        arguments = list(arguments)
+        tasks.append((self.backend, function.__name__, len(arguments)))
+        return real_map(self, function, arguments)
+
+    monkeypatch.setattr(Engine, "map", counting_map)
+    with engine(2):
+        policy_2, theta_2 = fit_models(d0, config, 0)
+    assert {(backend, name) for backend, name, _ in tasks} == {("loky", mixture._fit_by_bic.__name__)}
+    assert sum(n for *_, n in tasks) >= int((theta.n_samples > 1).sum())
+    for field in ("weights", "means", "precisions_cholesky", "n_components"):
+        np.testing.assert_array_equal(getattr(theta_2, field), getattr(theta, field))
+    x = d0.loc[:, list(FEATURE_NAMES)].to_numpy()
+    np.testing.assert_array_equal(policy_2.predict_proba(x), policy.predict_proba(x))
 
 
 def _run(tmp_path, name, workers):
