@@ -3,7 +3,9 @@
 #
 # Algorithm 1: train π0 and θ0 on D0; for i = 1…N roll in π_{i−1} for T steps, search with UCT at each
 # state, aggregate, refit π_i and θ_i. The baseline is the same function with every action legal. After
-# every iteration both are evaluated on the same 10 trials.
+# every iteration both are evaluated on the same 10 trials. π_i learns from D and from the mirror image of
+# each of its pairs (`Config.mirror = "policy"`: the world is left–right symmetric, `pistam.env.mirror`), so
+# a right-hand close next to the ball also teaches the left-hand one; `"none"` is the paper's.
 
 # %% tags=["parameters"]
 import os

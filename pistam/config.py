@@ -223,7 +223,9 @@ class Config:
     14), head-right left 44, 0, 40, 0 of 50 (0, 37, 0, 40) and head-up close 4, 2, 2, 4 of 8 (1, 0, 3, 3); on
     seed 0 alone π_3 scores 0.588 with 2/10 against 0.647 with 5/10. The baseline has no θ in its searches and
     is unchanged. With gradient boosting as π (and ``epsilon_inactive`` 1) κ = 10 gives 0.712 ± 0.043 with 23
-    handovers in 40 against 0.720 ± 0.031 with 25, and the seed-0 run 0.761 with 7/10 against 0.723 with 7/10."""
+    handovers in 40 against 0.720 ± 0.031 with 25, and the seed-0 run 0.761 with 7/10 against 0.723 with 7/10.
+    κ = 3 gives 0.652 ± 0.032 with 5 and κ = 30 0.615 ± 0.037 with 4 (GMM, four seeds). All of these were
+    measured with ``mirror`` "none"."""
     policy_reg_covar: float = 1e-2
     """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units (the same as θ's
     by default). Refitted on the final datasets of runs (``benchmarks/refit_grid.py``, README), 0.1 gave a
