@@ -24,6 +24,9 @@ from joblib import Parallel, delayed, parallel_config
 
 CONNECT_TIMEOUT = 5.0
 """Seconds to wait for a Dask scheduler before giving up with an error."""
+IDLE_WORKER_TIMEOUT = 20.0
+"""Seconds an idle loky worker waits for its next task before it exits (joblib's default is 300). A worker does
+not notice that its run was killed (SIGKILL) while it waited; with this it is gone 20 s later, not 5 min."""
 
 
 def check_workers(workers: int | None, *, name: str = "workers") -> int:
@@ -72,7 +75,8 @@ class Engine:
         if self.backend == "sequential" or len(arguments) <= 1:
             return [function(*a) for a in arguments]
         if self.backend == "loky":
-            with parallel_config(backend="loky", n_jobs=min(self.workers, len(arguments))):
+            n_jobs = min(self.workers, len(arguments))
+            with parallel_config(backend="loky", n_jobs=n_jobs, idle_worker_timeout=IDLE_WORKER_TIMEOUT):
                 return Parallel()(delayed(function)(*a) for a in arguments)
         with parallel_config(backend="dask", client=self.client, n_jobs=-1):
             return Parallel()(delayed(function)(*a) for a in arguments)

@@ -131,13 +131,14 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
     frame = pd.DataFrame(x, columns=list(FEATURE_NAMES))
     frame["action"] = np.r_[np.zeros(30, int), np.ones(30, int)]  # D0 says 0, the searches say 1
     frame["source"] = ["d0"] * 30 + ["uct"] * 30
-    all_policy, theta_all = fit_models(frame, Config(policy_data="all"), 1)
-    searched_policy, theta_searched = fit_models(frame, Config(policy_data="searched"), 1)
+    all_policy, theta_all = fit_models(frame, Config(policy_data="all", mirror="none"), 1)
+    searched_policy, theta_searched = fit_models(frame, Config(policy_data="searched", mirror="none"), 1)
     assert list(all_policy.classes_) == [0, 1]
     assert list(searched_policy.classes_) == [1]
     assert np.array_equal(theta_all.n_samples, theta_searched.n_samples)  # θ sees all of D either way
     d0_only = frame.iloc[:30]
-    assert list(fit_models(d0_only, Config(policy_data="searched"), 0)[0].classes_) == [0]  # π0 still on D0
+    first, _ = fit_models(d0_only, Config(policy_data="searched", mirror="none"), 0)
+    assert list(first.classes_) == [0]  # π0 still on D0
     with pytest.raises(ValueError, match="policy_data"):
         Config(policy_data="demonstrations")
 
@@ -155,8 +156,8 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
     _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact"), 1)
     assert theta_prior.n_samples[:3].tolist() == [30, 40, 20]  # a prior D0 stays in θ
-    plain, _ = fit_models(frame, Config(), 1)
-    balanced, _ = fit_models(frame, Config(class_weight="balanced"), 1)
+    plain, _ = fit_models(frame, Config(mirror="none"), 1)  # labels 0 and 1 are mirror images
+    balanced, _ = fit_models(frame, Config(class_weight="balanced", mirror="none"), 1)
     np.testing.assert_allclose(np.exp(plain.class_log_prior_), [40 / 60, 20 / 60])
     np.testing.assert_allclose(np.exp(balanced.class_log_prior_), [0.5, 0.5])
     forest, _ = fit_models(frame, Config(class_weight="balanced", policy="random_forest"), 1)
