@@ -149,7 +149,12 @@ class Config:
     handovers in 40 trials (π-STAM) and 0.700 ± 0.061 with 30 (baseline), against 0.650 ± 0.051 with 9 and
     0.674 ± 0.069 with 23 for "none"; "both" 0.685 ± 0.054 with 16 (π-STAM, the same baseline). Head-right
     holds on the left of the ball at 4, 25, 2, 10 of the 50 cells where the world makes it true ("none": 44,
-    0, 40, 0; "both": 1, 3, 0, 0), head-up close at 5, 3, 8, 5 of 8 ("none": 4, 2, 2, 4)."""
+    0, 40, 0; "both": 1, 3, 0, 0), head-up close at 5, 3, 8, 5 of 8 ("none": 4, 2, 2, 4). With gradient
+    boosting as π (``epsilon_inactive`` 1) "policy" gives the best π_2 of every seed (π-STAM 0.750–0.789 with
+    7–9 handovers) but π_3 collapses on two seeds of four (0.448 and 0.347, no handover; the baseline's on one,
+    0.265): π_3 0.600 with 17 in 40 (π-STAM) and 0.686 with 30 (baseline) against 0.712 with 23 for "none"
+    (π-STAM; the baseline's 0.775 with 34 is from an earlier state of the code), so the gradient-boosting run
+    is made with "none"."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
