@@ -106,7 +106,7 @@ def test_a_scripted_handover_on_one_side_is_mirrored_by_one_with_the_other_hand(
 def _pairs(n_right_close: int) -> pd.DataFrame:
     rng = np.random.default_rng(5)
     x = rng.normal(size=(120, len(FEATURE_NAMES)))
-    y = rng.integers(0, 4, size=120)  # head and body moves only …
+    y = rng.integers(0, 4, size=120)  # head moves only …
     y[:n_right_close] = action_index("RH-C")  # … and a few right-hand closes, no left-hand one
     frame = pd.DataFrame(x, columns=FEATURE_NAMES).assign(action=y, source="uct")
     return frame

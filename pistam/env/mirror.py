@@ -4,7 +4,7 @@ The scene is built mirror-symmetric about the vertical plane through the ball's 
 heading (the ball and the human's hand sit at y = 0; the robot's left and right arms, hands and joint limits are
 each other's mirror images; the partner presents the ball on whichever side of the robot it is). So stepping
 the mirrored action from the mirrored state gives the mirrored next state, exactly when the human's hand does
-not drift (``tests/test_env.py``), and in distribution when it does (its drift is symmetric noise).
+not drift (``tests/test_mirror.py``), and in distribution when it does (its drift is symmetric noise).
 
     mirror_states(x)        # (n, 36) → (n, 36): the left hand's features become the right's, lateral signs flip
     MIRROR_ACTION[a]        # LA-L ↔ RA-R, LH-C ↔ RH-C, H-L ↔ H-R, B-RL ↔ B-RR, …; B-F, H-U, B-N map to themselves
