@@ -54,6 +54,14 @@ VARIANTS: dict[str, dict] = {
     "wide-0.25-hgb": dict(rollin_lateral=0.25, policy="hist_gradient_boosting"),
     "wide-2of6": dict(rollin_lateral=0.25, rollins_wide=2),
     "wide-2of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2),
+    "wide-4of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4),
+    "wide-2of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2, mirror="both"),
+    "wide-4of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4, mirror="both"),
+    "wide-0.25-both": dict(rollin_lateral=0.25, mirror="both"),
+    "theta-wide-6x10": dict(rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta"),
+    "theta-wide-6x10-both": dict(
+        rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta", mirror="both"
+    ),
     "rollins-10": dict(rollins=10),
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
     "shrink-3": dict(theta_shrinkage=3.0),

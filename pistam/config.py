@@ -18,6 +18,7 @@ POLICIES = ("gmm", "gmm-raw", "random_forest", "hist_gradient_boosting")
 ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
+POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta")
 AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay")
 MIRRORS = ("none", "theta", "policy", "both")
@@ -122,8 +123,11 @@ class Config:
     classifier seldom predicts it even next to the ball (README)."""
     policy_data: str = "searched"
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
-    there are any (D0's random labels then shape θ but no longer the policy). With "all", D0's 270 random
-    labels sit where every roll-in starts and the policy keeps choosing random actions there (README)."""
+    there are any (D0's random labels then shape θ but no longer the policy), or "delta" — those of the
+    roll-ins from Δ alone, without the wide roll-ins' (``rollin_lateral``), which then feed θ only: the
+    trials start from Δ, and wide starts teach the affordance maps where the robot stands beside the ball.
+    With "all", D0's 270 random labels sit where every roll-in starts and the policy keeps choosing random
+    actions there (README)."""
     theta_data: str = "searched"
     """What θ_i (Eq. 3) is fitted on: "all" of D (the paper), or "searched" — only the UCT-labelled pairs once
     there are any, so that D0's random labels, which all sit around Δ, stop making every action afforded
@@ -192,6 +196,11 @@ class Config:
     6 score 0.652 ± 0.043 with 12 (Δ's alone 0.619 ± 0.047 with 11); head-right on the left holds on seed 0
     with neither (0 of 50 cells): the 70 searched states on the left have the body turned towards the ball,
     none is labelled H-R."""
+    wide_steps: int | None = None
+    """Steps of each wide roll-in (None: T, ``rollin_steps``); only with ``rollin_lateral`` set. The searches
+    from a wide start label H-R on the left of the ball in the first steps, before the head or body has
+    turned to the ball (seeds 0–3, all six roll-ins from ±25 cm: 33 of the 65 H-R labels 10 cm or more to
+    the left within 5 steps of the start, 44 within 10)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -279,6 +288,14 @@ class Config:
                 f"None or an int in [0, rollins = {self.rollins}]",
             )
             need(self.rollin_lateral is not None, "rollins_wide", "None when rollin_lateral is None")
+        if self.wide_steps is not None:
+            ok = isinstance(self.wide_steps, int) and not isinstance(self.wide_steps, bool)
+            need(
+                ok and 1 <= self.wide_steps <= self.rollin_steps,
+                "wide_steps",
+                f"None or an int in [1, rollin_steps = {self.rollin_steps}]",
+            )
+            need(self.rollin_lateral is not None, "wide_steps", "None when rollin_lateral is None")
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
         need(self.policy_reg_covar > 0.0, "policy_reg_covar", "> 0")
         need(self.rho > 0.0, "rho", "> 0")
@@ -409,7 +426,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
 
 _CHOICES: dict[str, tuple[str, ...]] = {
     "prior": PRIORS,
-    "policy_data": DATA_CHOICES,
+    "policy_data": POLICY_DATA_CHOICES,
     "theta_data": DATA_CHOICES,
     "rollout": ROLLOUTS,
     "backup": BACKUPS,

@@ -43,7 +43,7 @@ from pistam.events import Observer
 from pistam.experiment import SEARCH_COLUMNS, WALL_CLOCK_COLUMNS, RunResult, RunTables
 from pistam.parallel import check_dask, check_workers, engine
 from pistam.policy import make_policy
-from pistam.rollin import guided_rollin, rollin
+from pistam.rollin import guided_rollin, n_rollin_steps, rollin, wide_steps_mask
 from pistam.searches import (
     ALGORITHMS,
     SearchTask,
@@ -132,6 +132,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
 
     Both see all of D (Algorithm 1, Eq. 3), unless ``config.policy_data`` or ``config.theta_data`` is
     "searched": then, once searches have labelled states, that model is fitted on those pairs alone, not on D0's.
+    "delta" drops the wide roll-ins' pairs from π's (``Config.rollin_lateral``; θ keeps them).
     θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
     into θ through D0, and only D0's random labels are dropped. θ is shrunk by ``config.theta_shrinkage``,
     except θ_0 of a prior D0 (the paper's θ_0 "learned from a dataset" of prior knowledge: Eq. 3's fit as is).
@@ -144,7 +145,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     searched = every
     if "source" in dataset.columns and (dataset["source"] == "uct").any():
         searched = (dataset["source"] == "uct").to_numpy()
-    rows = searched if config.policy_data == "searched" else every
+    rows = every if config.policy_data == "all" else searched
+    if config.policy_data == "delta" and config.rollin_lateral is not None and "source" in dataset.columns:
+        wide = (dataset["source"] == "uct").to_numpy() & wide_steps_mask(config, dataset["t"].to_numpy())
+        rows = rows & ~wide
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
     policy_x, policy_y = _with_mirror(x[rows], y[rows], config.mirror in ("policy", "both"))
     theta_x, theta_y = _with_mirror(x[theta_rows], y[theta_rows], config.mirror in ("theta", "both"))
@@ -212,7 +216,7 @@ def improve(
             batches = [[(t, snapshot, result) for t, snapshot, *_, result in steps]]
         else:
             batches = search_batches(task, rollin(env, policy, config, watch), pool, workers, dask)
-        with tqdm(total=config.rollin_steps * config.rollins, desc=f"{watch.algorithm} iteration {watch.iteration}",
+        with tqdm(total=n_rollin_steps(config), desc=f"{watch.algorithm} iteration {watch.iteration}",
                   leave=False, disable=not progress) as bar:  # fmt: skip
             for part in batches:
                 dataset = _aggregate_searched(dataset, env, watch, part, config.rho)

@@ -37,6 +37,31 @@ def is_wide(config: Config, k: int) -> bool:
     return config.rollins_wide is None or k >= config.rollins - config.rollins_wide
 
 
+def rollin_length(config: Config, k: int) -> int:
+    """Steps of roll-in k: ``config.wide_steps`` for a wide roll-in (``is_wide``) when set, else T."""
+    if config.wide_steps is not None and is_wide(config, k):
+        return config.wide_steps
+    return config.rollin_steps
+
+
+def rollin_times(config: Config, k: int) -> range:
+    """The t of roll-in k's steps, k·T + 1 … k·T + its length: every roll-in numbers its steps from k·T, so a
+    short wide roll-in (``wide_steps``) leaves a gap in t and the roll-ins after it keep their t."""
+    first = k * config.rollin_steps + 1
+    return range(first, first + rollin_length(config, k))
+
+
+def n_rollin_steps(config: Config) -> int:
+    """Roll-in steps (and searches) of one iteration, over all its roll-ins."""
+    return sum(rollin_length(config, k) for k in range(config.rollins))
+
+
+def wide_steps_mask(config: Config, t: np.ndarray) -> np.ndarray:
+    """``(n,)`` bool: which roll-in steps ``t`` (of any iteration ≥ 1) belong to a wide roll-in."""
+    k = (np.asarray(t, dtype=np.int64) - 1) // config.rollin_steps
+    return np.array([is_wide(config, int(j)) for j in k], dtype=bool)
+
+
 def rollin_reset(env: HandoverEnv, config: Config, seed: int, k: int) -> np.ndarray:
     """Roll-in k's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
     the same seed) when the roll-in is wide (``is_wide``)."""
@@ -47,22 +72,21 @@ def rollin_reset(env: HandoverEnv, config: Config, seed: int, k: int) -> np.ndar
 
 
 def rollin(env: HandoverEnv, policy, config: Config, watch: Watch) -> list[tuple[int, object]]:
-    """``(t, snapshot of s_t)`` for t = 1 … T·rollins along the roll-ins of π̃_{i-1} in iteration
+    """``(t, snapshot of s_t)`` for each roll-in step t (``rollin_times``) along the roll-ins of π̃_{i-1} in iteration
     ``watch.iteration``; the observer gets each step with the env at s_t. An episode that ends restarts from Δ
     (a seed drawn from the roll-in stream)."""
     i = watch.iteration
     rng = rollin_rng(config.seed, i)
     starts = []
-    for t in range(1, config.rollin_steps * config.rollins + 1):
-        k = (t - 1) // config.rollin_steps
-        if (t - 1) % config.rollin_steps == 0:
-            obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
-        action = sample(policy, obs, rng)
-        obs, reward, terminated, truncated, _ = env.step(action)
-        watch.rollin_step(t=t, features=obs, action=action, reward=reward)
-        if terminated or truncated:
-            obs = rollin_reset(env, config, int(rng.integers(1 << 31)), k)
-        starts.append((t, env.get_state()))
+    for k in range(config.rollins):
+        obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
+        for t in rollin_times(config, k):
+            action = sample(policy, obs, rng)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            watch.rollin_step(t=t, features=obs, action=action, reward=reward)
+            if terminated or truncated:
+                obs = rollin_reset(env, config, int(rng.integers(1 << 31)), k)
+            starts.append((t, env.get_state()))
     return starts
 
 
@@ -77,7 +101,7 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     rng = rollin_rng(config.seed, i, k)
     obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
     steps, result = [], None
-    for t in range(k * config.rollin_steps + 1, (k + 1) * config.rollin_steps + 1):
+    for t in rollin_times(config, k):
         action = sample(policy, obs, rng)
         if result is not None and len(result.actions) and rng.random() < config.rollin_expert:
             action = int(result.actions[0])

@@ -143,6 +143,30 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
         Config(policy_data="demonstrations")
 
 
+def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
+    """``policy_data`` "delta": π learns from the searched pairs of the roll-ins from Δ, θ from those and the
+    wide roll-ins' (the last ``rollins_wide`` of each iteration, t > (rollins − rollins_wide)·T)."""
+    from pistam.loop import fit_models
+
+    rng = np.random.default_rng(0)
+    frame = pd.DataFrame(rng.normal(size=(90, len(FEATURE_NAMES))), columns=list(FEATURE_NAMES))
+    frame["action"] = np.r_[np.zeros(30, int), np.full(30, 3), np.full(30, 5)]
+    frame["source"] = ["d0"] * 30 + ["uct"] * 60
+    frame["t"] = np.r_[np.zeros(30, int), np.arange(1, 31), np.arange(61, 91)]  # roll-in 0 and roll-in 2 (T = 30)
+    config = Config(rollin_lateral=0.25, rollins=3, rollins_wide=1, policy_data="delta", mirror="none")
+    delta, theta = fit_models(frame, config, 1)
+    assert list(delta.classes_) == [3]
+    assert theta.n_samples[[0, 3, 5]].tolist() == [0, 30, 30]
+    searched, theta_searched = fit_models(frame, config.replace(policy_data="searched"), 1)
+    assert list(searched.classes_) == [3, 5] and np.array_equal(theta.n_samples, theta_searched.n_samples)
+    two_wide, _ = fit_models(frame, config.replace(rollins_wide=2), 1)  # roll-in 1 is wide too: t 31–60
+    assert list(two_wide.classes_) == [3]
+    no_wide, _ = fit_models(frame, config.replace(rollins_wide=0), 1)
+    assert list(no_wide.classes_) == [3, 5]
+    first, _ = fit_models(frame.iloc[:30], config, 0)
+    assert list(first.classes_) == [0]  # π0 on D0, whatever its t
+
+
 def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_balances_pi():
     from pistam.loop import fit_models
 
@@ -433,6 +457,30 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
             after = env.step(log.steps[(1, k * config.rollin_steps + 1)])[0]
             assert np.allclose(log.features[(1, k * config.rollin_steps + 1)], after)
             assert (start[y] != env.reset(seed=start_seed(config.seed, 1, k))[0][y]) == (k == 2)
+
+
+def test_wide_steps_shortens_the_wide_rollins_and_keeps_every_rollin_s_t():
+    """``wide_steps`` W: a wide roll-in takes W steps (t = k·T + 1 … k·T + W), the others T; the same on both
+    roll-in paths and on two workers."""
+    from pistam.rollin import n_rollin_steps, rollin_times
+
+    config = Config.quick(rollin_lateral=0.3, rollins=3, rollins_wide=1, wide_steps=2, rollin_steps=4)
+    assert [list(rollin_times(config, k)) for k in range(3)] == [[1, 2, 3, 4], [5, 6, 7, 8], [9, 10]]
+    assert n_rollin_steps(config) == 10 and n_rollin_steps(config.replace(wide_steps=None)) == 12
+    expected = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
+    for beta in (0.0, 0.5):
+        beta_config = config.replace(iterations=1, rollin_expert=beta, record=False, algorithms=("pistam",))
+        log = _RollinLog()
+        one = run(beta_config, "pistam", progress=False, observer=log)
+        searches = one.searches[one.searches["iteration"] == 1]
+        assert list(searches["t"]) == expected and sorted(t for i, t in log.steps if i == 1) == expected
+        two = run(beta_config, "pistam", progress=False, workers=2)
+        pd.testing.assert_frame_equal(one.dataset, two.dataset)
+    for bad in (0, 5):
+        with pytest.raises(ValueError, match=r"wide_steps must be None or an int in \[1, rollin_steps = 4\]"):
+            config.replace(wide_steps=bad)
+    with pytest.raises(ValueError, match="wide_steps must be None when rollin_lateral is None"):
+        Config.quick(wide_steps=2)
 
 
 def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
