@@ -146,8 +146,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     if "source" in dataset.columns and (dataset["source"] == "uct").any():
         searched = (dataset["source"] == "uct").to_numpy()
     rows = every if config.policy_data == "all" else searched
-    if config.policy_data == "delta" and config.rollin_lateral is not None and "source" in dataset.columns:
-        wide = (dataset["source"] == "uct").to_numpy() & wide_steps_mask(config, dataset["t"].to_numpy())
+    if config.policy_data == "delta" and config.rollin_lateral is not None and "t" in dataset.columns:
+        uct = (dataset["source"] == "uct").to_numpy()
+        wide = np.zeros(len(dataset), dtype=bool)
+        wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
         rows = rows & ~wide
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
     policy_x, policy_y = _with_mirror(x[rows], y[rows], config.mirror in ("policy", "both"))

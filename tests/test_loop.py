@@ -163,8 +163,10 @@ def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     assert list(two_wide.classes_) == [3]
     no_wide, _ = fit_models(frame, config.replace(rollins_wide=0), 1)
     assert list(no_wide.classes_) == [3, 5]
-    first, _ = fit_models(frame.iloc[:30], config, 0)
-    assert list(first.classes_) == [0]  # π0 on D0, whatever its t
+    first, _ = fit_models(frame.iloc[:30].drop(columns="t"), config, 0)
+    assert list(first.classes_) == [0]  # π0 on D0, which has no t
+    frame["t"] = frame["t"].where(frame["source"] == "uct")  # D0's t is missing once D holds searched pairs
+    assert list(fit_models(frame, config, 1)[0].classes_) == [3]
 
 
 def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_balances_pi():
