@@ -20,9 +20,14 @@ from joblib import Parallel, delayed
 from pistam.config import Config
 from pistam.experiment import reproduce
 
+DELTA_ONLY = dict(rollin_lateral=None, rollins=6, policy_data="searched")
+"""Six roll-ins from Δ alone (the defaults before the six short wide roll-ins for θ); variants that set
+``rollins`` or widen the starts override it."""
+
 VARIANTS: dict[str, dict] = {
     "default": {},
     "paper": dict(
+        DELTA_ONLY,
         rollout="random",
         backup="final",
         value="average",
@@ -48,21 +53,28 @@ VARIANTS: dict[str, dict] = {
     "theta-all-hgb": dict(theta_data="all", policy="hist_gradient_boosting"),
     "pi-rollin-hgb": dict(rollin_expert=0.0, policy="hist_gradient_boosting"),
     "policy-reg-0.1": dict(policy_reg_covar=0.1),
-    "wide-0.15": dict(rollin_lateral=0.15),
-    "wide-0.25": dict(rollin_lateral=0.25),
-    "wide-0.15-hgb": dict(rollin_lateral=0.15, policy="hist_gradient_boosting"),
-    "wide-0.25-hgb": dict(rollin_lateral=0.25, policy="hist_gradient_boosting"),
-    "wide-2of6": dict(rollin_lateral=0.25, rollins_wide=2),
-    "wide-2of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2),
-    "wide-4of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4),
-    "wide-2of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2, mirror="both"),
-    "wide-4of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4, mirror="both"),
-    "wide-0.25-both": dict(rollin_lateral=0.25, mirror="both"),
+    "delta-only": DELTA_ONLY,
+    "wide-0.15": dict(DELTA_ONLY, rollin_lateral=0.15, rollins=6, rollins_wide=None, wide_steps=None),
+    "wide-0.25": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=6, rollins_wide=None, wide_steps=None),
+    "wide-0.15-hgb": dict(
+        DELTA_ONLY, rollin_lateral=0.15, rollins=6, rollins_wide=None, wide_steps=None, policy="hist_gradient_boosting"
+    ),
+    "wide-0.25-hgb": dict(
+        DELTA_ONLY, rollin_lateral=0.25, rollins=6, rollins_wide=None, wide_steps=None, policy="hist_gradient_boosting"
+    ),
+    "wide-2of6": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=6, rollins_wide=2, wide_steps=None),
+    "wide-2of8": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=8, rollins_wide=2, wide_steps=None),
+    "wide-4of8": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=8, rollins_wide=4, wide_steps=None),
+    "wide-2of8-both": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=8, rollins_wide=2, mirror="both", wide_steps=None),
+    "wide-4of8-both": dict(DELTA_ONLY, rollin_lateral=0.25, rollins=8, rollins_wide=4, mirror="both", wide_steps=None),
+    "wide-0.25-both": dict(
+        DELTA_ONLY, rollin_lateral=0.25, rollins=6, rollins_wide=None, wide_steps=None, mirror="both"
+    ),
     "theta-wide-6x10": dict(rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta"),
     "theta-wide-6x10-both": dict(
         rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta", mirror="both"
     ),
-    "rollins-10": dict(rollins=10),
+    "rollins-10": dict(DELTA_ONLY, rollins=10),
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
     "shrink-3": dict(theta_shrinkage=3.0),
     "shrink-30": dict(theta_shrinkage=30.0),
@@ -76,7 +88,7 @@ VARIANTS: dict[str, dict] = {
     "final-average": dict(backup="final", value="average"),
     "raw-gmm": dict(policy="gmm-raw", theta_encoding="raw"),
     "all-data": dict(policy_data="all"),
-    "one-rollin": dict(rollins=1),
+    "one-rollin": dict(DELTA_ONLY, rollins=1),
     "random_forest": dict(policy="random_forest"),
     "hist_gradient_boosting": dict(policy="hist_gradient_boosting"),
     "theta-searched": dict(theta_data="searched"),
@@ -92,8 +104,8 @@ VARIANTS: dict[str, dict] = {
     "mixed-rf": dict(rollin_expert=0.5, policy="random_forest"),
     "hgb-mixed": dict(policy="hist_gradient_boosting", rollin_expert=0.5),
     "mixed-balanced": dict(rollin_expert=0.5, class_weight="balanced"),
-    "mixed-long": dict(rollin_expert=0.5, rollins=3, rollin_steps=60),
-    "expert-long": dict(rollin_expert=1.0, rollins=3, rollin_steps=60),
+    "mixed-long": dict(DELTA_ONLY, rollin_expert=0.5, rollins=3, rollin_steps=60),
+    "expert-long": dict(DELTA_ONLY, rollin_expert=1.0, rollins=3, rollin_steps=60),
     "top6": dict(afforded_top=6, epsilon=0.1),
     "top6-decay": dict(afforded_top=6, epsilon_schedule="decay"),
     "top4": dict(afforded_top=4, epsilon=0.15),
@@ -108,9 +120,9 @@ VARIANTS: dict[str, dict] = {
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
     "joint-hgb": dict(affordance="joint", policy="hist_gradient_boosting"),
-    "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),
-    "long-rollins": dict(rollins=3, rollin_steps=60),
-    "long-rollins-rf": dict(rollins=3, rollin_steps=60, policy="random_forest"),
+    "joint-long": dict(DELTA_ONLY, affordance="joint", rollins=3, rollin_steps=60),
+    "long-rollins": dict(DELTA_ONLY, rollins=3, rollin_steps=60),
+    "long-rollins-rf": dict(DELTA_ONLY, rollins=3, rollin_steps=60, policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 

@@ -49,16 +49,18 @@ CONFIG_CASES = [
     ("trial_steps", True, "trial_steps must be an int in"),
     ("theta_data", "d0", "theta_data must be one of"),
     ("class_weight", None, "class_weight must be one of"),
-    ("rollins_wide", 1, "rollins_wide must be None when rollin_lateral is None"),
     ("theta_shrinkage", -0.5, "theta_shrinkage must be a finite number in"),
 ]
 
 
-@pytest.mark.parametrize("wide", [7, -1, True, 1.0])
+@pytest.mark.parametrize("wide", [13, -1, True, 1.0])
 def test_rollins_wide_must_count_some_of_the_rollins(wide):
-    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 6\]"):
+    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 12\]"):
         Config(rollin_lateral=0.2, rollins_wide=wide)
-    assert Config(rollin_lateral=0.2, rollins_wide=6).rollins_wide == 6
+    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 6\]"):
+        Config(rollins=6, rollins_wide=wide)
+    assert Config(rollin_lateral=0.2, rollins_wide=11).rollins_wide == 11
+    assert Config(rollin_lateral=None, rollins=1).rollins_wide == 6  # no wide starts: ignored
 
 
 @pytest.mark.parametrize(("field", "value", "message"), CONFIG_CASES, ids=[f"{c[0]}={c[1]!r}" for c in CONFIG_CASES])
