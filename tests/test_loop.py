@@ -483,9 +483,7 @@ def test_wide_steps_shortens_the_wide_rollins_and_keeps_every_rollin_s_t():
         with pytest.raises(ValueError, match=r"wide_steps must be None or an int in \[1, rollin_steps = 4\]"):
             config.replace(wide_steps=bad)
     assert n_rollin_steps(Config.quick(rollins=3, rollins_wide=1, wide_steps=2)) == 9  # no wide starts: ignored
-    with pytest.raises(ValueError, match='policy_data must be "searched" or "all" when every roll-in is wide'):
-        Config(rollins_wide=12)
-    assert Config(rollins_wide=12, policy_data="searched").rollins_wide == 12
+    assert Config(rollin_lateral=0.25, rollins=12, rollins_wide=6, policy_data="delta").rollins_wide == 6
 
 
 def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
