@@ -142,12 +142,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     x = dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     y = dataset["action"].to_numpy(dtype=np.int64)
     every = np.ones(len(dataset), dtype=bool)
-    searched = every
-    if "source" in dataset.columns and (dataset["source"] == "uct").any():
-        searched = (dataset["source"] == "uct").to_numpy()
+    uct = (dataset["source"] == "uct").to_numpy() if "source" in dataset.columns else ~every
+    searched = uct if uct.any() else every
     rows = every if config.policy_data == "all" else searched
-    if config.policy_data == "delta" and config.rollin_lateral is not None and "t" in dataset.columns:
-        uct = (dataset["source"] == "uct").to_numpy()
+    if config.policy_data == "delta" and config.rollin_lateral is not None and uct.any():
         wide = np.zeros(len(dataset), dtype=bool)
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
         rows = rows & ~wide

@@ -240,8 +240,7 @@ def test_new_settings_are_validated(field, value, message):
 def test_paper_literal_settings_are_all_still_accepted():
     paper = Config(
         rollout="random", backup="final", value="average", policy="gmm-raw", theta_encoding="raw",
-        policy_data="all", rollins=1, rollin_lateral=None, present_reach=0.0, afforded_top=0,
-        epsilon_schedule="constant",
+        policy_data="all", rollins=1, present_reach=0.0, afforded_top=0, epsilon_schedule="constant",
     )  # fmt: skip
     assert Config.from_json(paper.to_json()) == paper
 
@@ -406,7 +405,7 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     from pistam.rollin import rollin_reset
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3, policy_data="searched")  # π learns from the wide roll-ins
+    wide = Config.quick(rollin_lateral=0.3)
     env = wide.make_env()
     y, x, yaw = (FEATURE_INDEX[n] for n in ("base_y", "base_x", "base_yaw"))
     lateral = []
@@ -437,7 +436,7 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
     from pistam.rollin import is_wide, rollin_reset
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3, rollins=3, policy_data="searched")
+    wide = Config.quick(rollin_lateral=0.3, rollins=3)
     assert [is_wide(wide, k) for k in range(3)] == [True] * 3
     assert [is_wide(wide.replace(rollins_wide=1), k) for k in range(3)] == [False, False, True]
     assert [is_wide(wide.replace(rollins_wide=0), k) for k in range(3)] == [False] * 3
