@@ -6,7 +6,9 @@ centre of Δ, head and arms at rest) moved to each 5 cm cell. This starts the wo
 in every cell of the four regions (cells at least 5 cm in front of the ball: the world's reset range) and
 runs the default config's all-legal search there, as the baseline would. It prints, per statement, in how
 many cells the search's first action a*_1 is the statement's action, in how many it is one of a*_1…a*_H,
-and the most common a*_1; with ``--run``, also where the run's π-STAM data lies relative to those regions.
+the most common a*_1, and how close the statement's action's value is to the best action's at the first
+level's root (a near-tie leaves the choice to the search's random stream); with ``--run``, also where the
+run's π-STAM data lies relative to those regions.
 
     python benchmarks/heatmap_expert.py [--run data/runs/reproduce]
 """
@@ -34,6 +36,9 @@ from pistam.heatmaps import (
 )
 from pistam.loop import search_state
 
+NEAR_TIE = 0.005
+"""Reward (per step, of the search's values) within which an action counts as tied with the root's best."""
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -51,19 +56,28 @@ def main() -> None:
     for t, (x, y) in enumerate(cells, start=1):
         options = {**REFERENCE_START, "distance": -x, "lateral": y, "attention": True}
         env.reset(seed=0, options=options)
-        result = search_state(sim, config, "baseline", None, iteration=1, t=t)
-        rows.append(dict(x=round(x, 4), y=round(y, 4), window=[ACTION_NAMES[a] for a in result.actions]))
+        result = search_state(sim, config, "baseline", None, iteration=1, t=t, record_trace=True)
+        values = result.trace[0].root_values  # V(T(s, a)) of every action at the first level's root
+        gap = {name: float(np.nanmax(values) - values[k]) for k, name in enumerate(ACTION_NAMES)}
+        rows.append(dict(x=round(x, 4), y=round(y, 4), window=[ACTION_NAMES[a] for a in result.actions], gap=gap))
     found = pd.DataFrame(rows)
     print(f"{len(found)} cells searched in {time.perf_counter() - start:.0f} s (all legal, default config)")
-    print("| statement | action | a*_1 is the action | in a*_1…a*_H | most common a*_1 |")
-    print("|---|---|---|---|---|")
+    print(
+        "| statement | action | a*_1 is the action | in a*_1…a*_H | most common a*_1 | its value within "
+        f"{NEAR_TIE} of the best at the root | median gap to the best |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for name, action, _ in STATEMENTS:
         region = pd.DataFrame(dict(x=gx[masks[name]].round(4), y=gy[masks[name]].round(4)))
         sub = found.merge(region, on=["x", "y"])
         first = sub.window.str[0]
         within = sub.window.apply(lambda w, a=action: a in w)
         common = ", ".join(f"{a} {n}" for a, n in first.value_counts().head(3).items())
-        print(f"| {name} | {action} | {(first == action).sum()}/{len(sub)} | {within.sum()}/{len(sub)} | {common} |")
+        gap = sub.gap.apply(lambda g, a=action: g[a])
+        print(
+            f"| {name} | {action} | {(first == action).sum()}/{len(sub)} | {within.sum()}/{len(sub)} | {common} | "
+            f"{(gap <= NEAR_TIE).sum()}/{len(sub)} | {gap.median():.4f} |"
+        )
     if args.run is not None:
         last = sorted((args.run / "pistam").glob("iteration_*"))[-1]
         data = pd.read_parquet(last / "dataset.parquet")

@@ -63,6 +63,11 @@ VARIANTS: dict[str, dict] = {
     "wide-0.25-both": dict(rollin_lateral=0.25, mirror="both"),
     "theta-wide-6x10": THETA_WIDE,
     "theta-wide-6x10-both": dict(THETA_WIDE, mirror="both"),
+    "all-first": dict(epsilon_schedule="all-first"),
+    "all-first-theta-wide": dict(THETA_WIDE, epsilon_schedule="all-first"),
+    "all-first-hgb": dict(
+        epsilon_schedule="all-first", policy="hist_gradient_boosting", epsilon_inactive=1.0, mirror="none"
+    ),
     "rollins-10": dict(rollins=10),
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
     "shrink-3": dict(theta_shrinkage=3.0),

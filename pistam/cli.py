@@ -63,6 +63,8 @@ def _config(args: argparse.Namespace):
         changes["theta_shrinkage"] = args.theta_shrinkage
     if getattr(args, "mirror", None):
         changes["mirror"] = args.mirror
+    if getattr(args, "epsilon_schedule", None):
+        changes["epsilon_schedule"] = args.epsilon_schedule
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -249,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_run_commands(sub) -> None:
     """``reproduce`` and ``train``: the same flags (``train`` adds ``--algorithm``)."""
-    from pistam.config import DATA_CHOICES, MIRRORS, POLICIES
+    from pistam.config import DATA_CHOICES, EPSILON_SCHEDULES, MIRRORS, POLICIES
 
     for name, helptext in (
         ("reproduce", "run π-STAM and the baseline (pistam/config.py defaults); write tables, figures, recordings"),
@@ -280,6 +282,11 @@ def _add_run_commands(sub) -> None:
         )
         p.add_argument(
             "--mirror", choices=MIRRORS, help="which models also learn D's mirror image (default: the config's)"
+        )
+        p.add_argument(
+            "--epsilon-schedule",
+            choices=EPSILON_SCHEDULES,
+            help="ε over the iterations (default: the config's, all-first; constant is the paper's)",
         )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")

@@ -20,7 +20,7 @@ CLASS_WEIGHTS = ("none", "balanced")
 DATA_CHOICES = ("all", "searched")
 POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta")
 AFFORDANCES = ("likelihood", "joint")
-EPSILON_SCHEDULES = ("constant", "decay")
+EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
 
 
@@ -49,10 +49,19 @@ class Config:
     """ε, probability that an action under the affordance threshold is made legal anyway (paper: 0.3)."""
     epsilon_schedule: str = "decay"
     """How ε changes over the iterations i = 1…N (``pistam.loop.epsilon_at``): "constant" — ε in every
-    iteration (the paper), or "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
-    when the number of iterations increases": explore first, then follow θ more as it is learnt). Decay is
+    iteration (the paper), "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
+    when the number of iterations increases": explore first, then follow θ more as it is learnt), or
+    "all-first" — ε_1 = 1 when D0 is random pairs (``prior`` "random"), then ε / i: θ_0 of random labels
+    knows nothing of the task, so the first iteration's searches expand every action and π-STAM's iteration 1
+    is the baseline's (a prior D0 keeps its θ_0 at iteration 1: ε / 1). Decay is
     the default together with ``afforded_top`` (measured there); alone it does not help (gradient boosting as
-    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε)."""
+    π, seed 0: π_3 0.596 with 0/10 handovers against 0.598 with 4/10 for constant ε). "all-first", measured
+    over seeds 0–3 (π-STAM's π_3; the baseline's runs do not change): 0.699 ± 0.038 with 22 handovers in 40
+    trials against 0.676 ± 0.051 with 19, but on 50 trials per seed 0.673 with 92 handovers in 200 against
+    0.692 with 111; the same schedule with ε_1 = 1 applied through the ε draw (the same legal sets, another
+    random stream) gave 0.703 with 137 in 200. The two schedules are within the spread of the runs, and head-
+    right on the left holds at 0, 0, 0, 48 of the 50 cells where the world makes it true (decay: 4, 25, 2,
+    10), so "decay" stays the default."""
     epsilon_inactive: float | None = None
     """ε for the actions θ_{i-1} has no mixture for (f_a = 0: fewer than two of D's pairs, and with
     ``theta_data`` "searched" no search has chosen the action yet), in every iteration (None: the iteration's ε,

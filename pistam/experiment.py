@@ -337,7 +337,8 @@ def _iterations_markdown(out_dir: Path) -> str:
     searches = pd.read_parquet(out_dir / "searches.parquet")
     handovers = trials.groupby(["algorithm", "iteration"])["success"].sum()
     n_trials = trials.groupby(["algorithm", "iteration"]).size()
-    per_search = searches.groupby(["algorithm", "iteration"])[["expanded", "expanded_affordance", "expanded_random"]]
+    reasons = ["expanded", "expanded_affordance", "expanded_random", "expanded_all"]
+    per_search = searches.groupby(["algorithm", "iteration"])[reasons]
     per_search = per_search.mean()
     algorithms = [a for a in ("pistam", "baseline") if a in set(iterations["algorithm"])]
     header = ["iteration"]
@@ -357,9 +358,8 @@ def _iterations_markdown(out_dir: Path) -> str:
                 cells.append("—")
             elif a == "pistam":
                 s = per_search.loc[(a, i)]
-                cells.append(
-                    f"{s.expanded:.0f} ({s.expanded_affordance:.0f} by affordance, {s.expanded_random:.0f} by ε)"
-                )
+                why = f"{s.expanded_affordance:.0f} by affordance, {s.expanded_random:.0f} by ε"
+                cells.append(f"{s.expanded:.0f} ({why}{f', {s.expanded_all:.0f} all legal' if s.expanded_all else ''})")
             else:
                 cells.append(f"{per_search.loc[(a, i)].expanded:.0f}")
         cells += ["—" if i == 0 else f"{rows.loc[(a, i)].iteration_seconds:.1f}" for a in algorithms]

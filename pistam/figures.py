@@ -69,8 +69,9 @@ ALGORITHM_LABELS = {"pistam": "π-STAM", "baseline": "Baseline"}
 """Legend names of the algorithms, the same in every figure."""
 ALGORITHM_COLOURS = {"pistam": "#1f77b4", "baseline": "#ff7f0e"}
 """One colour per algorithm, the same in every figure."""
-REASON_COLOURS = {"affordance": "#1f4e79", "random": "#9ecae1"}
-"""π-STAM's expanded states by reason (Eq. 2): legal by affordance (dark) or made legal at random by ε (light)."""
+REASON_COLOURS = {"affordance": "#1f4e79", "random": "#9ecae1", "all": "#bdbdbd"}
+"""π-STAM's expanded states by reason (Eq. 2): legal by affordance (dark), made legal at random by ε (light),
+or every action legal (grey: ε = 1, the first iteration of ``epsilon_schedule`` "all-first")."""
 FIGURES = ("rewards", "expanded", "time", "heatmaps", "heatmaps_relative", "social_rule")
 """The figure names ``write_figures`` writes, one ``<name>.png`` each."""
 
@@ -184,10 +185,11 @@ def figure_expanded(searches: pd.DataFrame, *, per: str = "search") -> tuple[Fig
 
     ``searches`` is the searches table (one row per UCT search). Top, ``"by_reason"`` (Fig. 4a): π-STAM's
     expanded states per iteration, stacked by why their action was legal (Eq. 2): by affordance, or at
-    random with probability ε. Bottom, ``"total"`` (Fig. 4b): all expanded states, π-STAM beside the
-    baseline (whose every action is legal, so its count is constant). Values per ``expanded_statistics``:
-    by default the mean per UCT search, as in the paper. Bars are labelled ``"by affordance"``,
-    ``"random (ε)"`` and ``ALGORITHM_LABELS``.
+    random with probability ε, or every action (ε = 1, an iteration searched as the baseline does). Bottom,
+    ``"total"`` (Fig. 4b): all expanded states, π-STAM beside the baseline (whose every action is legal, so
+    its count is constant). Values per ``expanded_statistics``: by default the mean per UCT search, as in the
+    paper. Bars are labelled ``"by affordance (Eq. 2)"``, ``"random (ε)"``, ``"all legal (ε = 1)"`` (only when
+    an iteration has such expansions) and ``ALGORITHM_LABELS``.
     """
     stats = expanded_statistics(searches, per=per)
     unit = "Mean states expanded\nper UCT search" if per == "search" else "States expanded\nper iteration (T searches)"
@@ -202,7 +204,11 @@ def figure_expanded(searches: pd.DataFrame, *, per: str = "search") -> tuple[Fig
         affordance, random = s["expanded_affordance"].to_numpy(), s["expanded_random"].to_numpy()
         top.bar(x, affordance, width=0.6, color=REASON_COLOURS["affordance"], label="by affordance (Eq. 2)")
         top.bar(x, random, width=0.6, bottom=affordance, color=REASON_COLOURS["random"], label="random (ε)")
-        top.set_ylim(0.0, 1.3 * max(float(np.max(affordance + random)), 1.0))
+        every = s["expanded_all"].to_numpy()
+        if every.any():
+            top.bar(x, every, width=0.6, bottom=affordance + random, color=REASON_COLOURS["all"],
+                    label="all legal (ε = 1)")  # fmt: skip
+        top.set_ylim(0.0, 1.3 * max(float(np.max(affordance + random + every)), 1.0))
         top.legend(loc="upper center", ncols=2)
     else:
         top.text(0.5, 0.5, "no π-STAM run", ha="center", va="center", transform=top.transAxes)

@@ -27,10 +27,14 @@ ALGORITHMS = ("pistam", "baseline")
 
 def epsilon_at(config: Config, iteration: int) -> float:
     """ε of Eq. 2 in iteration i ≥ 1 (``config.epsilon_schedule``): ε in every iteration ("constant", the
-    paper), or ε_i = ε / i ("decay")."""
+    paper), ε_i = ε / i ("decay"), or the same with ε_1 = 1 when θ_0 was fitted on random pairs ("all-first")."""
     if iteration < 1:
         raise ValueError(f"iteration must be ≥ 1 (the searches of Algorithm 1), got {iteration}")
-    return config.epsilon if config.epsilon_schedule == "constant" else config.epsilon / iteration
+    if config.epsilon_schedule == "constant":
+        return config.epsilon
+    if config.epsilon_schedule == "all-first" and iteration == 1 and config.prior == "random":
+        return 1.0
+    return config.epsilon / iteration
 
 
 def legal_function(
@@ -100,14 +104,15 @@ def search_state(
     (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
     ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``, and breaks near-ties of the
     final choice when ``config.label_tolerance`` > 0. ε is ``epsilon_at(config, iteration)`` unless
-    ``epsilon`` is given.
+    ``epsilon`` is given; with ε = 1 every action is legal, and π-STAM's search is the baseline's (no coin
+    drawn for ε, expansions counted as "all").
     """
     rng = search_rng(config.seed, iteration, t)
     epsilon = epsilon_at(config, iteration) if epsilon is None else epsilon
     return search(
         sim,
         legal_function(
-            algorithm,
+            "baseline" if epsilon >= 1.0 else algorithm,
             theta,
             epsilon=epsilon,
             rng=rng,

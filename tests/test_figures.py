@@ -74,6 +74,23 @@ def test_rewards_lines_are_the_trial_means(experiment):
     assert ax.get_ylim() == (0.0, 1.0)
 
 
+def test_an_iteration_searched_with_every_action_legal_gets_a_bar_of_its_own():
+    rows = [  # π-STAM's iteration 1 of epsilon_schedule "all-first" (ε_1 = 1), then Eq. 2 with ε
+        ("pistam", 1, 0, 0, 270), ("pistam", 1, 0, 0, 250), ("pistam", 2, 58, 29, 0),
+        ("baseline", 1, 0, 0, 270), ("baseline", 1, 0, 0, 250), ("baseline", 2, 0, 0, 241),
+    ]  # fmt: skip
+    columns = ["algorithm", "iteration", "expanded_affordance", "expanded_random", "expanded_all"]
+    searches = pd.DataFrame(rows, columns=columns)
+    searches["t"] = np.arange(len(rows))
+    searches["expanded"] = searches[columns[2:]].sum(axis=1)
+    _, axes = figures.figure_expanded(searches)
+    by_reason = axes["by_reason"]
+    assert _heights(_container(by_reason, "all legal (ε = 1)")).tolist() == [260.0, 0.0]
+    assert _heights(_container(by_reason, "by affordance (Eq. 2)")).tolist() == [0.0, 58.0]
+    assert [bar.get_y() for bar in _container(by_reason, "all legal (ε = 1)")] == [0.0, 87.0]  # stacked on top
+    assert by_reason.get_ylim()[1] >= 260.0
+
+
 def test_expanded_bars_are_the_mean_per_search(experiment):
     config, exp = experiment
     searches = exp.tables["searches"]
@@ -89,6 +106,7 @@ def test_expanded_bars_are_the_mean_per_search(experiment):
     np.testing.assert_allclose(
         _heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy(), rtol=1e-12
     )
+    assert "all legal (ε = 1)" not in {c.get_label() for c in by_reason.containers}  # no iteration has ε = 1
     for algorithm in ("pistam", "baseline"):
         bars = _container(axes["total"], figures.ALGORITHM_LABELS[algorithm])
         assert len(bars) == config.iterations

@@ -262,6 +262,8 @@ def test_cli_theta_data_flag_sets_what_theta_is_fitted_on(capsys):
     assert _config(parser.parse_args(["reproduce", "--epsilon-inactive", "1"])).epsilon_inactive == 1.0
     assert _config(parser.parse_args(["reproduce", "--epsilon-inactive", "0"])).epsilon_inactive == 0.0
     assert _config(parser.parse_args(["reproduce"])).epsilon_inactive is None
+    assert _config(parser.parse_args(["reproduce", "--epsilon-schedule", "constant"])).epsilon_schedule == "constant"
+    assert _config(parser.parse_args(["reproduce"])).epsilon_schedule == Config().epsilon_schedule
     with pytest.raises(ValueError, match="epsilon_inactive"):
         _config(parser.parse_args(["reproduce", "--epsilon-inactive", "2"]))
     with pytest.raises(SystemExit):
@@ -282,6 +284,37 @@ def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     with pytest.raises(ValueError, match="epsilon_schedule must be one of"):
         Config(epsilon_schedule="linear")
     assert Config.from_json(decay.to_json()).epsilon_schedule == "decay"
+    first = Config(epsilon=0.3, epsilon_schedule="all-first")
+    assert [epsilon_at(first, i) for i in range(1, 5)] == [1.0, 0.3 / 2, 0.3 / 3, 0.3 / 4]
+    assert [epsilon_at(first.replace(prior="eye_contact"), i) for i in (1, 2)] == [0.3, 0.3 / 2]  # θ_0 knows
+
+
+def test_all_first_makes_pistam_s_first_iteration_the_baseline_s_and_the_later_ones_its_own(tmp_path):
+    config = Config.quick(epsilon_schedule="all-first", rollins=2)
+    results = {
+        name: run(c, algorithm, progress=False, out_dir=tmp_path / name)
+        for name, c, algorithm in (
+            ("pistam", config, "pistam"),
+            ("baseline", config, "baseline"),
+            ("decay", config.replace(epsilon_schedule="decay"), "pistam"),
+        )
+    }
+
+    def first(name):
+        folder = tmp_path / name / results[name].algorithm / "iteration_01"
+        return pd.read_parquet(folder / "dataset.parquet"), Theta.load(folder / "theta.npz")
+
+    (d_pistam, theta_pistam), (d_baseline, theta_baseline), (d_decay, _) = map(first, results)
+    pd.testing.assert_frame_equal(d_pistam, d_baseline)
+    assert np.array_equal(theta_pistam.means, theta_baseline.means)
+    assert not d_decay.equals(d_baseline)
+    searches = {name: r.searches.drop(columns=["algorithm", "seconds"]) for name, r in results.items()}
+    one = {name: s[s["iteration"] == 1].reset_index(drop=True) for name, s in searches.items()}
+    pd.testing.assert_frame_equal(one["pistam"], one["baseline"])
+    assert (one["pistam"]["expanded_all"] > 0).all() and (one["decay"]["expanded_all"] == 0).all()
+    two = {name: s[s["iteration"] == 2] for name, s in searches.items()}
+    assert (two["pistam"]["expanded_all"] == 0).all() and (two["pistam"]["expanded_affordance"] > 0).all()
+    assert two["pistam"]["expanded"].sum() < two["baseline"]["expanded"].sum()
 
 
 def test_epsilon_inactive_is_none_by_default_and_a_probability():
@@ -347,7 +380,7 @@ def test_afforded_top_makes_the_k_most_afforded_actions_legal_in_every_search_no
     from pistam.env.simulator import HandoverSimulator
     from pistam.loop import fit_models, search_state
 
-    config = Config.quick(epsilon=0.0, simulations_per_legal=1)
+    config = Config.quick(epsilon=0.0, epsilon_schedule="constant", simulations_per_legal=1)
     _, theta = fit_models(config_dataset(config), config, 0)
     env = config.make_env()
     env.reset(seed=3)
