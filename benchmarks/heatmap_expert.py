@@ -10,7 +10,7 @@ the most common a*_1, and how close the statement's action's value is to the bes
 level's root (a near-tie leaves the choice to the search's random stream); with ``--run``, also where the
 run's π-STAM data lies relative to those regions.
 
-    python benchmarks/heatmap_expert.py [--run data/runs/reproduce]
+    python benchmarks/heatmap_expert.py [--run data/runs/reproduce] [--stream 1]
 """
 
 from __future__ import annotations
@@ -43,6 +43,9 @@ NEAR_TIE = 0.005
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, help="a finished run: where its last π-STAM dataset lies")
+    parser.add_argument(
+        "--stream", type=int, default=0, help="another random stream for the searches: t = stream · 10 000 + cell"
+    )
     args = parser.parse_args()
     config = Config()
     env = config.make_env()
@@ -53,7 +56,7 @@ def main() -> None:
     cells = sorted({(float(x), float(y)) for m in masks.values() for x, y in zip(gx[m], gy[m], strict=True)})
     cells = [(x, y) for x, y in cells if -x >= 0.05]
     start, rows = time.perf_counter(), []
-    for t, (x, y) in enumerate(cells, start=1):
+    for t, (x, y) in enumerate(cells, start=1 + 10_000 * args.stream):
         options = {**REFERENCE_START, "distance": -x, "lateral": y, "attention": True}
         env.reset(seed=0, options=options)
         result = search_state(sim, config, "baseline", None, iteration=1, t=t, record_trace=True)
