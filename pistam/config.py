@@ -39,15 +39,16 @@ class Config:
     rollin_steps: int = 30
     """T, roll-in steps per roll-in; one UCT search at each (30 × H = 120 new labels per roll-in). The
     paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~31)."""
-    rollins: int = 6
-    """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number).
-    Six give 720 UCT labels per iteration; with one, D holds too few labels near the ball after N = 3
-    iterations for any classifier to imitate the search (README)."""
+    rollins: int = 12
+    """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number), the
+    last ``rollins_wide`` (6) of them short ones from wider starts for θ (``rollin_lateral``): six from Δ give
+    720 UCT labels per iteration; with one, D holds too few labels near the ball after N = 3 iterations for
+    any classifier to imitate the search (README)."""
     horizon: int = 4
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3
     """ε, probability that an action under the affordance threshold is made legal anyway (paper: 0.3)."""
-    epsilon_schedule: str = "decay"
+    epsilon_schedule: str = "all-first"
     """How ε changes over the iterations i = 1…N (``pistam.loop.epsilon_at``): "constant" — ε in every
     iteration (the paper), "decay" — ε_i = ε / i, the paper's suggested improvement ("reducing the ε value
     when the number of iterations increases": explore first, then follow θ more as it is learnt), or
@@ -61,7 +62,10 @@ class Config:
     0.692 with 111; the same schedule with ε_1 = 1 applied through the ε draw (the same legal sets, another
     random stream) gave 0.703 with 137 in 200. The two schedules are within the spread of the runs, and head-
     right on the left holds at 0, 0, 0, 48 of the 50 cells where the world makes it true (decay: 4, 25, 2,
-    10), so "decay" stays the default."""
+    10). Together with the short wide roll-ins for θ (``rollin_lateral``), the defaults, it is another matter:
+    over seeds 0–5 on 50 trials π_3 scores 0.721 with 204 handovers in 300 against 0.670 with 160 ("decay",
+    no wide roll-ins), and head-right holds at 30–46 of 50 cells on every seed (README "Every action legal in
+    the first iteration")."""
     epsilon_inactive: float | None = None
     """ε for the actions θ_{i-1} has no mixture for (f_a = 0: fewer than two of D's pairs, and with
     ``theta_data`` "searched" no search has chosen the action yet), in every iteration (None: the iteration's ε,
@@ -130,7 +134,7 @@ class Config:
     or "balanced" (each action's pairs together weigh the same: scikit-learn's ``class_weight="balanced"``,
     for the GMM a uniform class prior). Closing a hand is one label in 40–60 of a run's data, so an unweighted
     classifier seldom predicts it even next to the ball (README)."""
-    policy_data: str = "searched"
+    policy_data: str = "delta"
     """What π_i is trained on: "all" of D (Algorithm 1), or "searched" — only the UCT-labelled pairs once
     there are any (D0's random labels then shape θ but no longer the policy), or "delta" — those of the
     roll-ins from Δ alone, without the wide roll-ins' (``rollin_lateral``), which then feed θ only: the
@@ -183,7 +187,7 @@ class Config:
     weak π_{i-1} seldom reach the ball: π-STAM's final dataset (seed 0) held 8 states with a hand within grasp
     reach and 2 close labels, and no GMM fitted on it completes a handover; with β = 0.5 (θ on all of D), 58
     and 28, and π_3 of π-STAM rose from 0.492 (0/10 handovers) to 0.690 (6/10); measured in the README."""
-    rollin_lateral: float | None = None
+    rollin_lateral: float | None = 0.25
     """Half-width (m) of the lateral offset of the roll-ins' starts, drawn uniformly (None: Δ's own, ±5 cm,
     ``pistam.env.handover.START_LATERAL``); distance and heading stay Δ's. The evaluation trials always start
     from Δ. The paper's Δ is "45–60 cm in front of the target" and its head-right heat-map is high on the left
@@ -201,11 +205,15 @@ class Config:
     None, over seeds 0–3 of π-STAM's π_3 (``mirror`` "policy", README "Short wide roll-ins for θ"): head-right
     on the left holds at 36, 46, 0, 0 of the 50 cells where the world makes it true (None: 4, 25, 2, 10) and
     head-up close at 7, 2, 6, 6 of 8 (5, 3, 8, 5); on seed 0 every statement holds at most of its world
-    cells. But on 50 trials per seed π_3 scores 0.664 with 58 handovers in 200 against 0.692 with 111 (10
-    trials: 0.674 ± 0.046 with 12 in 40 against 0.676 ± 0.051 with 19), the reward lower on every seed, so
-    None stays the default. All six from ±25 cm with π learning from them too (``rollins_wide`` None,
-    "searched"): 0.674 ± 0.020 with 10 in 40, head-right at 45, 38, 2, 50."""
-    rollins_wide: int | None = None
+    cells. But with ``epsilon_schedule`` "decay" on 50 trials per seed π_3 scores 0.664 with 58 handovers in
+    200 against 0.692 with 111 (10 trials: 0.674 ± 0.046 with 12 in 40 against 0.676 ± 0.051 with 19), and
+    fewer on five of six seeds (71 against 160 in 300 over seeds 0–5). With "all-first" (the default: θ_1 from
+    the all-legal expert's labels) the same roll-ins give, over seeds 0–5 on 50 trials, 0.721 with 204 in 300
+    against "decay" without them 0.670 with 160, head-right at 34, 30, 40, 38, 46, 42 of 50 (4, 25, 2, 10, 50,
+    0) and head-up close at 4, 4, 6, 3, 4, 4 of 8 (5, 3, 8, 5, 5, 0): these are the defaults. All six from
+    ±25 cm with π learning from them too (``rollins_wide`` None, "searched"): 0.674 ± 0.020 with 10 in 40,
+    head-right at 45, 38, 2, 50."""
+    rollins_wide: int | None = 6
     """How many of each iteration's roll-ins start within ±``rollin_lateral`` (the last ones; the others start
     from Δ itself), None: all of them. Ignored when ``rollin_lateral`` is None. A few wide roll-ins put searched
     states on both sides of the ball while most of the data still comes from where the trials start. Measured
@@ -214,7 +222,7 @@ class Config:
     6 score 0.652 ± 0.043 with 12 (Δ's alone 0.619 ± 0.047 with 11); head-right on the left holds on seed 0
     with neither (0 of 50 cells): the 70 searched states on the left have the body turned towards the ball,
     none is labelled H-R."""
-    wide_steps: int | None = None
+    wide_steps: int | None = 10
     """Steps of each wide roll-in (None: T, ``rollin_steps``); ignored when ``rollin_lateral`` is None. The searches
     from a wide start label H-R on the left of the ball in the first steps, before the head or body has
     turned to the ball (seeds 0–3, all six roll-ins from ±25 cm: 33 of the 65 H-R labels 10 cm or more to
@@ -338,6 +346,9 @@ class Config:
             iterations=2,
             rollin_steps=3,
             rollins=1,
+            rollin_lateral=None,
+            rollins_wide=None,
+            wide_steps=None,
             horizon=2,
             simulations_per_legal=1,
             d0_per_action=4,

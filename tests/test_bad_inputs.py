@@ -53,14 +53,17 @@ CONFIG_CASES = [
 ]
 
 
-@pytest.mark.parametrize("wide", [7, -1, True, 1.0])
+@pytest.mark.parametrize("wide", [13, -1, True, 1.0])
 def test_rollins_wide_must_count_some_of_the_rollins(wide):
-    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 6\]"):
+    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 12\]"):
         Config(rollin_lateral=0.2, rollins_wide=wide)
-    assert Config(rollin_lateral=0.2, rollins_wide=6).rollins_wide == 6
-    assert Config(rollins_wide=9, wide_steps=99).rollins_wide == 9  # without wide starts both are ignored
+    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 6\]"):
+        Config(rollins=6, rollins_wide=wide)
+    assert Config(rollin_lateral=0.2, rollins_wide=11).rollins_wide == 11
+    assert Config(rollin_lateral=None, rollins_wide=99, wide_steps=99).rollins_wide == 99  # no wide starts: ignored
     with pytest.raises(ValueError, match='policy_data must be "searched" or "all" when every roll-in is wide'):
-        Config(rollin_lateral=0.2, policy_data="delta")
+        Config(rollins_wide=12)
+    assert Config(rollins_wide=12, policy_data="searched").rollins_wide == 12
 
 
 @pytest.mark.parametrize(("field", "value", "message"), CONFIG_CASES, ids=[f"{c[0]}={c[1]!r}" for c in CONFIG_CASES])

@@ -106,7 +106,9 @@ def test_expanded_bars_are_the_mean_per_search(experiment):
     np.testing.assert_allclose(
         _heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy(), rtol=1e-12
     )
-    assert "all legal (ε = 1)" not in {c.get_label() for c in by_reason.containers}  # no iteration has ε = 1
+    every = _heights(_container(by_reason, "all legal (ε = 1)"))  # iteration 1 of "all-first": the baseline's
+    np.testing.assert_allclose(every, pistam["expanded_all"].to_numpy(), rtol=1e-12)
+    assert every[0] == means.loc[("baseline", 1), "expanded"] and (every[1:] == 0).all()
     for algorithm in ("pistam", "baseline"):
         bars = _container(axes["total"], figures.ALGORITHM_LABELS[algorithm])
         assert len(bars) == config.iterations

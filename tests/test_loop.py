@@ -49,11 +49,14 @@ def test_tables_have_the_promised_columns(runs):
     assert trials["mean_reward"].between(0, 1).all()
 
 
-def test_pistam_expands_fewer_states_than_the_baseline_at_every_iteration(runs):
+def test_pistam_expands_the_baselines_states_at_iteration_1_and_fewer_at_every_later_one(runs):
     searches = pd.read_parquet(runs[0] / "searches.parquet")
     per_iteration = searches.groupby(["iteration", "algorithm"])["expanded"].sum().unstack()
-    assert (per_iteration["pistam"] < per_iteration["baseline"]).all(), per_iteration
-    pistam = searches[searches.algorithm == "pistam"]
+    assert Config.load(runs[0] / "config.json").epsilon_schedule == "all-first"  # θ_0 of random pairs: ε_1 = 1
+    assert per_iteration.loc[1, "pistam"] == per_iteration.loc[1, "baseline"], per_iteration
+    later = per_iteration.loc[2:]
+    assert len(later) and (later["pistam"] < later["baseline"]).all(), per_iteration
+    pistam = searches[(searches.algorithm == "pistam") & (searches.iteration >= 2)]
     baseline = searches[searches.algorithm == "baseline"]
     assert (pistam["expanded_all"] == 0).all() and (pistam["expanded_affordance"] > 0).all()
     assert (baseline["expanded_affordance"] == 0).all() and (baseline["expanded_random"] == 0).all()
@@ -240,7 +243,8 @@ def test_new_settings_are_validated(field, value, message):
 def test_paper_literal_settings_are_all_still_accepted():
     paper = Config(
         rollout="random", backup="final", value="average", policy="gmm-raw", theta_encoding="raw",
-        policy_data="all", rollins=1, present_reach=0.0, afforded_top=0, epsilon_schedule="constant",
+        policy_data="all", rollins=1, rollin_lateral=None, present_reach=0.0, afforded_top=0,
+        epsilon_schedule="constant",
     )  # fmt: skip
     assert Config.from_json(paper.to_json()) == paper
 
@@ -274,7 +278,7 @@ def test_cli_theta_data_flag_sets_what_theta_is_fitted_on(capsys):
 def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     from pistam.loop import epsilon_at
 
-    assert Config().epsilon_schedule == "decay"
+    assert Config().epsilon_schedule == "all-first"
     constant, decay = Config(epsilon=0.3, epsilon_schedule="constant"), Config(epsilon=0.3, epsilon_schedule="decay")
     assert [epsilon_at(constant, i) for i in range(1, 5)] == [0.3, 0.3, 0.3, 0.3]
     assert [epsilon_at(decay, i) for i in range(1, 5)] == [0.3, 0.3 / 2, 0.3 / 3, 0.3 / 4]
@@ -438,7 +442,7 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     from pistam.rollin import rollin_reset
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3)
+    wide = Config.quick(rollin_lateral=0.3, policy_data="searched")  # π learns from the wide roll-ins
     env = wide.make_env()
     y, x, yaw = (FEATURE_INDEX[n] for n in ("base_y", "base_x", "base_yaw"))
     lateral = []
@@ -469,7 +473,7 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
     from pistam.rollin import is_wide, rollin_reset
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3, rollins=3)
+    wide = Config.quick(rollin_lateral=0.3, rollins=3, policy_data="searched")
     assert [is_wide(wide, k) for k in range(3)] == [True] * 3
     assert [is_wide(wide.replace(rollins_wide=1), k) for k in range(3)] == [False, False, True]
     assert [is_wide(wide.replace(rollins_wide=0), k) for k in range(3)] == [False] * 3

@@ -156,13 +156,14 @@ def test_each_mask_has_27_named_actions(entities, algorithm):
     assert static["action_names"][0] == list(ACTION_NAMES)
     rows = temporal(batches, "log_f")
     assert len(rows["log_f"]) > 0
-    for log_f, legal, reason, threshold in zip(
-        rows["log_f"], rows["legal"], rows["reason"], rows["log_threshold"], strict=True
+    assert 1 in rows["iteration"] and 2 in rows["iteration"]
+    for log_f, legal, reason, threshold, i in zip(
+        rows["log_f"], rows["legal"], rows["reason"], rows["log_threshold"], rows["iteration"], strict=True
     ):
         assert len(log_f) == len(legal) == len(reason) == 27
         assert any(legal)
         assert [r > 0 for r in reason] == legal
-        if algorithm == "baseline":
+        if algorithm == "baseline" or i == 1:  # π-STAM's iteration 1 is the baseline's ("all-first", ε_1 = 1)
             assert set(reason) == {3} and threshold == [-np.inf]
         else:  # Eq. 2 (λ lowered to the k-th largest f): legal by affordance iff log f > log λ; else by ε or not
             by_affordance = [r == 1 for r in reason]
