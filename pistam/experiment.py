@@ -337,8 +337,8 @@ def _iterations_markdown(out_dir: Path) -> str:
     searches = pd.read_parquet(out_dir / "searches.parquet")
     handovers = trials.groupby(["algorithm", "iteration"])["success"].sum()
     n_trials = trials.groupby(["algorithm", "iteration"]).size()
-    reasons = ["expanded", "expanded_affordance", "expanded_random", "expanded_all"]
-    per_search = searches.groupby(["algorithm", "iteration"])[reasons]
+    counts = ["expanded", "expanded_affordance", "expanded_random", "expanded_all"]
+    per_search = searches.groupby(["algorithm", "iteration"])[counts]
     per_search = per_search.mean()
     algorithms = [a for a in ("pistam", "baseline") if a in set(iterations["algorithm"])]
     header = ["iteration"]

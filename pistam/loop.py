@@ -146,7 +146,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     uct = (dataset["source"] == "uct").to_numpy() if "source" in dataset.columns else ~every
     searched = uct if uct.any() else every
     rows = every if config.policy_data == "all" else searched
-    if config.policy_data == "delta" and config.rollin_lateral is not None and uct.any() and "t" in dataset:
+    if config.policy_data == "delta" and config.rollin_lateral is not None and uct.any() and "t" in dataset.columns:
         wide = np.zeros(len(dataset), dtype=bool)
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
         rows = rows & ~wide

@@ -48,12 +48,13 @@ def legal_function(
 ) -> LegalFn:
     """The legal actions UCT may expand at a state: Eq. 2 with ε for π-STAM (at least the ``top`` most afforded
     actions legal by affordance when ``top`` > 0; ``epsilon_inactive`` for the actions θ has no mixture for,
-    when given), all 27 for the baseline."""
-    if algorithm == "baseline":
+    when given), all 27 for the baseline, and for π-STAM with ε = 1, whose every action is legal anyway: then
+    no coin is drawn for ε and the expansions count as "all", so the search is the baseline's."""
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
+    if algorithm == "baseline" or epsilon >= 1.0:
         everyone = all_legal(N_ACTIONS)
         return lambda features: everyone
-    if algorithm != "pistam":
-        raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {algorithm!r}")
     return lambda features: legal_actions(
         log_affordances(theta, features),
         epsilon=epsilon,
@@ -104,15 +105,14 @@ def search_state(
     (seed, iteration, t) and the state: the T searches of an iteration could run in any order.
     ``policy`` (π_{i-1}) guides the rollouts when ``config.rollout == "policy"``, and breaks near-ties of the
     final choice when ``config.label_tolerance`` > 0. ε is ``epsilon_at(config, iteration)`` unless
-    ``epsilon`` is given; with ε = 1 every action is legal, and π-STAM's search is the baseline's (no coin
-    drawn for ε, expansions counted as "all").
+    ``epsilon`` is given; with ε = 1 π-STAM's search is the baseline's (``legal_function``).
     """
     rng = search_rng(config.seed, iteration, t)
     epsilon = epsilon_at(config, iteration) if epsilon is None else epsilon
     return search(
         sim,
         legal_function(
-            "baseline" if epsilon >= 1.0 else algorithm,
+            algorithm,
             theta,
             epsilon=epsilon,
             rng=rng,
