@@ -65,6 +65,9 @@ VARIANTS: dict[str, dict] = {
     "theta-wide-6x10-both": dict(THETA_WIDE, mirror="both"),
     "all-first": dict(epsilon_schedule="all-first"),
     "all-first-theta-wide": dict(THETA_WIDE, epsilon_schedule="all-first"),
+    "near-2": dict(rollins=14, rollins_wide=8, rollins_near=2),
+    "near-4": dict(rollins=16, rollins_wide=10, rollins_near=4),
+    "near-2of6": dict(rollins_near=2),
     "all-first-hgb": dict(
         epsilon_schedule="all-first", policy="hist_gradient_boosting", epsilon_inactive=1.0, mirror="none"
     ),

@@ -227,6 +227,18 @@ class Config:
     from a wide start label H-R on the left of the ball in the first steps, before the head or body has
     turned to the ball (seeds 0–3, all six roll-ins from ±25 cm: 33 of the 65 H-R labels 10 cm or more to
     the left within 5 steps of the start, 44 within 10)."""
+    rollins_near: int = 0
+    """How many of the wide roll-ins (the last ones, ``is_wide``) start near the ball instead of beside Δ: at a
+    distance drawn in [``pistam.rollin.NEAR_MIN``, ``near_distance``] (m), Δ's own lateral offset and heading,
+    head and arms at rest. 0: none (ignored when ``rollin_lateral`` is None). The paper's head-up heat-map is
+    high close to the ball, where the roll-ins from Δ arrive with the head already raised; a near start puts
+    searched states with the head at rest there, for θ alone under ``policy_data`` "delta". Measured over seeds
+    0–3 (π-STAM's π_3, README "Roll-ins from near the ball for θ"), statements where the world makes them true:
+    four near roll-ins added to the twelve (``rollins`` 16, ``rollins_wide`` 10) hold head-up close at 7, 6,
+    8, 6 of 8 cells (0: 4, 4, 6, 3) but head-right on the left at 10, 11, 34, 34 of 50 (0: 34, 30, 40, 38),
+    with 26 handovers in 40 (0: 26); two: 6, 6, 7, 6 and 36, 11, 31, 2, with 25."""
+    near_distance: float = 0.25
+    """Farthest start distance (m) of the near roll-ins (``rollins_near``)."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms."""
     trial_steps: int = 60
@@ -313,6 +325,9 @@ class Config:
                 "rollins_wide",
                 f"None or an int in [0, rollins = {self.rollins}]",
             )
+        if self.rollin_lateral is not None:
+            wide = self.rollins if self.rollins_wide is None else self.rollins_wide
+            need(self.rollins_near <= wide, "rollins_near", f"an int in [0, the wide roll-ins = {wide}]")
         if self.policy_data == "delta" and self.rollin_lateral is not None:
             all_wide = self.rollins_wide is None or self.rollins_wide >= self.rollins
             need(not all_wide, "policy_data", '"searched" or "all" when every roll-in is wide (π would have no pairs)')
@@ -432,6 +447,7 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
     "max_steps": (1, 100_000),
     "afforded_top": (0, 27),
     "physics_substeps": (1, 1_000),
+    "rollins_near": (0, 1_000),
 }
 """Integer fields and their inclusive bounds. The upper bounds keep a run feasible on one machine (a k_max of
 10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""
@@ -448,6 +464,7 @@ _FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "policy_reg_covar": (0.0, 100.0),
     "present_reach": (0.0, 0.3),
     "rollin_lateral": (0.0, 0.5),
+    "near_distance": (0.10, 0.60),
     "epsilon_inactive": (0.0, 1.0),
     "physics_timestep": (1e-4, 0.01),
 }

@@ -19,6 +19,9 @@ from pistam.env.simulator import HandoverSimulator
 from pistam.searches import SearchTask, search_env, search_state
 from pistam.seeds import lateral_rng, rollin_rng, start_seed
 
+NEAR_MIN = 0.10
+"""Nearest start distance (m) of a near roll-in (``Config.rollins_near``)."""
+
 if TYPE_CHECKING:
     from pistam.watch import Watch
 
@@ -35,6 +38,11 @@ def is_wide(config: Config, k: int) -> bool:
     if config.rollin_lateral is None:
         return False
     return config.rollins_wide is None or k >= config.rollins - config.rollins_wide
+
+
+def is_near(config: Config, k: int) -> bool:
+    """Whether wide roll-in k starts near the ball (``Config.rollins_near``: the last ones)."""
+    return is_wide(config, k) and k >= config.rollins - config.rollins_near
 
 
 def rollin_length(config: Config, k: int) -> int:
@@ -64,9 +72,13 @@ def wide_steps_mask(config: Config, t: np.ndarray) -> np.ndarray:
 
 def rollin_reset(env: HandoverEnv, config: Config, seed: int, k: int) -> np.ndarray:
     """Roll-in k's s_0: Δ's start of ``seed``, its lateral offset redrawn in ±``config.rollin_lateral`` (from
-    the same seed) when the roll-in is wide (``is_wide``)."""
+    the same seed) when the roll-in is wide (``is_wide``), or its distance redrawn in [``NEAR_MIN``,
+    ``config.near_distance``] when it is near (``is_near``)."""
     if not is_wide(config, k):
         return env.reset(seed=seed)[0]
+    if is_near(config, k):
+        distance = lateral_rng(seed).uniform(NEAR_MIN, config.near_distance)
+        return env.reset(seed=seed, options={"distance": float(distance)})[0]
     lateral = lateral_rng(seed).uniform(-1.0, 1.0) * config.rollin_lateral
     return env.reset(seed=seed, options={"lateral": float(lateral)})[0]
 

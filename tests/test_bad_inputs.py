@@ -53,6 +53,17 @@ CONFIG_CASES = [
 ]
 
 
+def test_rollins_near_must_be_some_of_the_wide_rollins():
+    with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, the wide roll-ins = 6\]"):
+        Config(rollins_near=7)
+    with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, 1000\]"):
+        Config(rollins_near=-1)
+    with pytest.raises(ValueError, match=r"near_distance must be a finite number in \[0.1, 0.6\]"):
+        Config(near_distance=0.05)
+    assert Config(rollins_near=6).rollins_near == 6
+    assert Config(rollin_lateral=None, rollins_near=99).rollins_near == 99  # no wide starts: ignored
+
+
 @pytest.mark.parametrize("wide", [13, -1, True, 1.0])
 def test_rollins_wide_must_count_some_of_the_rollins(wide):
     with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 12\]"):

@@ -581,3 +581,31 @@ def test_aggregating_an_iterations_searches_at_once_gives_the_search_by_search_d
     pd.testing.assert_frame_equal(at_once, one_by_one)
     assert len(one_by_one) <= len(d0) - 12 + 16  # D0's states replaced, then the odd searches' own pairs
     assert set(one_by_one["t"].dropna()) == {2, 4, 6, 8}
+
+
+def test_rollins_near_start_the_last_wide_rollins_near_the_ball():
+    """``rollins_near`` K: the last K of the wide roll-ins start at a distance drawn in [NEAR_MIN,
+    ``near_distance``] from their seed, with Δ's lateral offset and heading; the other wide roll-ins stay beside Δ."""
+    from pistam.env import FEATURE_INDEX
+    from pistam.rollin import NEAR_MIN, is_near, rollin_reset
+
+    config = Config.quick(rollin_lateral=0.3, rollins=4, rollins_wide=3, rollins_near=2, policy_data="delta")
+    assert [is_near(config, k) for k in range(4)] == [False, False, True, True]
+    assert not any(is_near(config.replace(rollins_near=0), k) for k in range(4))
+    assert not any(is_near(config.replace(rollin_lateral=None), k) for k in range(4))
+    env = config.make_env()
+    x, y, yaw = (FEATURE_INDEX[n] for n in ("base_x", "base_y", "base_yaw"))
+    distances = []
+    for seed in range(12):
+        delta = env.reset(seed=seed)[0]
+        near = rollin_reset(env, config, seed, 3)
+        assert np.array_equal(near, rollin_reset(env, config, seed, 2))  # the seed alone decides
+        assert near[y] == delta[y] and near[yaw] == delta[yaw]
+        assert not np.array_equal(rollin_reset(env, config, seed, 1)[[x, y]], near[[x, y]])  # beside Δ, not near
+        distances.append(np.hypot(near[x], near[y]))
+    lateral = np.array([env.reset(seed=s)[0][y] for s in range(12)])
+    along = np.sqrt(np.array(distances) ** 2 - lateral**2)
+    assert along.min() >= NEAR_MIN - 1e-6 and along.max() <= config.near_distance + 1e-6
+    assert along.max() - along.min() > 0.05  # drawn, not fixed
+    far = config.replace(near_distance=0.6)
+    assert max(np.hypot(*rollin_reset(env, far, s, 3)[[x, y]]) for s in range(12)) > 0.3
