@@ -20,8 +20,13 @@ from joblib import Parallel, delayed
 from pistam.config import Config
 from pistam.experiment import reproduce
 
-THETA_WIDE = dict(rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta")
-"""Six short roll-ins (10 steps) from ±25 cm beside the six from Δ, their pairs for θ alone."""
+THETA_WIDE = dict(
+    rollin_lateral=0.25, rollins=12, rollins_wide=6, wide_steps=10, policy_data="delta", rollins_near=0, mirror="policy"
+)
+"""Six short roll-ins (10 steps) from ±25 cm beside the six from Δ, their pairs for θ alone, none from near the
+ball, π alone on the mirror images (with "all-first": the previous defaults)."""
+NO_WIDE = dict(rollin_lateral=None)
+"""Every roll-in from Δ: the settings measured before the wide roll-ins for θ existed."""
 
 VARIANTS: dict[str, dict] = {
     "default": {},
@@ -33,6 +38,7 @@ VARIANTS: dict[str, dict] = {
         theta_encoding="raw",
         policy_data="all",
         rollins=1,
+        rollin_lateral=None,
         present_reach=0.0,
         afforded_top=0,
         epsilon_schedule="constant",
@@ -55,23 +61,26 @@ VARIANTS: dict[str, dict] = {
     "wide-0.25": dict(rollin_lateral=0.25),
     "wide-0.15-hgb": dict(rollin_lateral=0.15, policy="hist_gradient_boosting"),
     "wide-0.25-hgb": dict(rollin_lateral=0.25, policy="hist_gradient_boosting"),
-    "wide-2of6": dict(rollin_lateral=0.25, rollins_wide=2),
-    "wide-2of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2),
-    "wide-4of8": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4),
-    "wide-2of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=2, mirror="both"),
-    "wide-4of8-both": dict(rollin_lateral=0.25, rollins=8, rollins_wide=4, mirror="both"),
+    "wide-2of6": dict(rollins_near=0, rollin_lateral=0.25, rollins=6, rollins_wide=2),
+    "wide-2of8": dict(rollins_near=0, rollin_lateral=0.25, rollins=8, rollins_wide=2),
+    "wide-4of8": dict(rollins_near=0, rollin_lateral=0.25, rollins=8, rollins_wide=4),
+    "wide-2of8-both": dict(rollins_near=0, rollin_lateral=0.25, rollins=8, rollins_wide=2, mirror="both"),
+    "wide-4of8-both": dict(rollins_near=0, rollin_lateral=0.25, rollins=8, rollins_wide=4, mirror="both"),
     "wide-0.25-both": dict(rollin_lateral=0.25, mirror="both"),
     "theta-wide-6x10": THETA_WIDE,
     "theta-wide-6x10-both": dict(THETA_WIDE, mirror="both"),
     "all-first": dict(epsilon_schedule="all-first"),
     "all-first-theta-wide": dict(THETA_WIDE, epsilon_schedule="all-first"),
+    "previous-default": dict(THETA_WIDE, epsilon_schedule="all-first"),
     "near-2": dict(rollins=14, rollins_wide=8, rollins_near=2),
     "near-4": dict(rollins=16, rollins_wide=10, rollins_near=4),
     "near-2of6": dict(rollins_near=2),
+    "near-4-both": dict(rollins=16, rollins_wide=10, rollins_near=4, mirror="both"),
+    "near-4-wide-8": dict(rollins=18, rollins_wide=12, rollins_near=4),
     "all-first-hgb": dict(
         epsilon_schedule="all-first", policy="hist_gradient_boosting", epsilon_inactive=1.0, mirror="none"
     ),
-    "rollins-10": dict(rollins=10),
+    "rollins-10": dict(**NO_WIDE, rollins=10),
     "shrink-10-inactive": dict(theta_shrinkage=10.0, epsilon_inactive=1.0),
     "shrink-3": dict(theta_shrinkage=3.0),
     "shrink-30": dict(theta_shrinkage=30.0),
@@ -85,7 +94,7 @@ VARIANTS: dict[str, dict] = {
     "final-average": dict(backup="final", value="average"),
     "raw-gmm": dict(policy="gmm-raw", theta_encoding="raw"),
     "all-data": dict(policy_data="all"),
-    "one-rollin": dict(rollins=1),
+    "one-rollin": dict(**NO_WIDE, rollins=1),
     "random_forest": dict(policy="random_forest"),
     "hist_gradient_boosting": dict(policy="hist_gradient_boosting"),
     "theta-searched": dict(theta_data="searched"),
@@ -101,8 +110,8 @@ VARIANTS: dict[str, dict] = {
     "mixed-rf": dict(rollin_expert=0.5, policy="random_forest"),
     "hgb-mixed": dict(policy="hist_gradient_boosting", rollin_expert=0.5),
     "mixed-balanced": dict(rollin_expert=0.5, class_weight="balanced"),
-    "mixed-long": dict(rollin_expert=0.5, rollins=3, rollin_steps=60),
-    "expert-long": dict(rollin_expert=1.0, rollins=3, rollin_steps=60),
+    "mixed-long": dict(**NO_WIDE, rollin_expert=0.5, rollins=3, rollin_steps=60),
+    "expert-long": dict(**NO_WIDE, rollin_expert=1.0, rollins=3, rollin_steps=60),
     "top6": dict(afforded_top=6, epsilon=0.1),
     "top6-decay": dict(afforded_top=6, epsilon_schedule="decay"),
     "top4": dict(afforded_top=4, epsilon=0.15),
@@ -117,9 +126,9 @@ VARIANTS: dict[str, dict] = {
     "joint": dict(affordance="joint"),
     "joint-rf": dict(affordance="joint", policy="random_forest"),
     "joint-hgb": dict(affordance="joint", policy="hist_gradient_boosting"),
-    "joint-long": dict(affordance="joint", rollins=3, rollin_steps=60),
-    "long-rollins": dict(rollins=3, rollin_steps=60),
-    "long-rollins-rf": dict(rollins=3, rollin_steps=60, policy="random_forest"),
+    "joint-long": dict(**NO_WIDE, affordance="joint", rollins=3, rollin_steps=60),
+    "long-rollins": dict(**NO_WIDE, rollins=3, rollin_steps=60),
+    "long-rollins-rf": dict(**NO_WIDE, rollins=3, rollin_steps=60, policy="random_forest"),
 }
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 

@@ -3,12 +3,13 @@
 #
 # Algorithm 1: train π0 and θ0 on D0; for i = 1…N roll in π_{i−1} for T steps, search with UCT at each
 # state, aggregate, refit π_i and θ_i. The baseline is the same function with every action legal. After
-# every iteration both are evaluated on the same 10 trials. π_i learns from D and from the mirror image of
-# each of its pairs (`Config.mirror = "policy"`: the world is left–right symmetric, `pistam.env.mirror`), so
+# every iteration both are evaluated on the same 10 trials. π_i and θ_i learn from D and from the mirror image
+# of each of its pairs (`Config.mirror = "both"`: the world is left–right symmetric, `pistam.env.mirror`), so
 # a right-hand close next to the ball also teaches the left-hand one; `"none"` is the paper's. Each iteration
-# has six roll-ins from Δ and six short ones (10 steps) from starts up to 25 cm to the side, whose pairs only
-# θ learns from (`Config.rollin_lateral`, `rollins_wide`, `wide_steps`, `policy_data = "delta"`): the
-# affordance maps then cover the cells beside the ball, while π learns where the trials start. θ_0 is fitted
+# has six roll-ins from Δ and ten short ones (10 steps) whose pairs only θ learns from: six from starts up to
+# 25 cm to the side and four from near the ball, head at rest (`Config.rollin_lateral`, `rollins_wide`,
+# `rollins_near`, `wide_steps`, `policy_data = "delta"`): the affordance maps then cover the cells beside and
+# close to the ball, while π learns where the trials start. θ_0 is fitted
 # on random labels, so π-STAM's first iteration expands every action, as the baseline does
 # (`Config.epsilon_schedule = "all-first"`); from the second on, θ decides.
 

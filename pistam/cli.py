@@ -65,6 +65,8 @@ def _config(args: argparse.Namespace):
         changes["mirror"] = args.mirror
     if getattr(args, "epsilon_schedule", None):
         changes["epsilon_schedule"] = args.epsilon_schedule
+    if getattr(args, "rollins_near", None) is not None:
+        changes["rollins_near"] = args.rollins_near
     if getattr(args, "algorithm", None):
         changes["algorithms"] = (args.algorithm,)
     return config.replace(**changes) if changes else config
@@ -287,6 +289,12 @@ def _add_run_commands(sub) -> None:
             "--epsilon-schedule",
             choices=EPSILON_SCHEDULES,
             help="ε over the iterations (default: the config's, all-first; constant is the paper's)",
+        )
+        p.add_argument(
+            "--rollins-near",
+            type=int,
+            metavar="K",
+            help="how many of θ's short roll-ins start near the ball (default: the config's, 4; 0: none)",
         )
         p.add_argument("--no-record", action="store_true", help="do not write Rerun recordings")
         p.add_argument("--no-figures", action="store_true", help="do not draw the figures")

@@ -39,9 +39,10 @@ class Config:
     rollin_steps: int = 30
     """T, roll-in steps per roll-in; one UCT search at each (30 × H = 120 new labels per roll-in). The
     paper gives no T; 30 steps cover the approach part of an episode (a scripted handover takes ~31)."""
-    rollins: int = 12
+    rollins: int = 16
     """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number), the
-    last ``rollins_wide`` (6) of them short ones from wider starts for θ (``rollin_lateral``): six from Δ give
+    last ``rollins_wide`` (10) of them short ones for θ, six from wider starts (``rollin_lateral``) and four
+    from near the ball (``rollins_near``): six from Δ give
     720 UCT labels per iteration; with one, D holds too few labels near the ball after N = 3 iterations for
     any classifier to imitate the search (README)."""
     horizon: int = 4
@@ -155,7 +156,7 @@ class Config:
     way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
     (README, "With histogram gradient boosting as π"; earlier physics). With the current physics the searched
     pairs and ``epsilon_inactive`` 1 give it 25 handovers in 40 against 17 for "all", and that run is made so."""
-    mirror: str = "policy"
+    mirror: str = "both"
     """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none" (Eq. 3
     and the classifier on D as it is, the paper), "policy" (π_i on D and its mirror image; θ_i Eq. 3 on D),
     "theta" or "both". The handover world is exactly left–right symmetric, so (mirror(s), mirror(a)) is as
@@ -171,7 +172,12 @@ class Config:
     7–9 handovers) but π_3 collapses on two seeds of four (0.448 and 0.347, no handover; the baseline's on one,
     0.265): π_3 0.600 with 17 in 40 (π-STAM) and 0.686 with 30 (baseline) against 0.712 with 23 for "none"
     (π-STAM; the baseline's 0.775 with 34 is from an earlier state of the code), so the gradient-boosting run
-    is made with "none"."""
+    is made with "none". "both" is the default together with the near roll-ins for θ (``rollins_near`` 4):
+    over seeds 0–3 (π-STAM's π_3, README "Roll-ins from near the ball for θ") 0.752 ± 0.033 with 35 handovers
+    in 40 trials, on 50 trials per seed 0.741 with 161 in 200, against "policy" 0.720 ± 0.059 with 26 (the same
+    near roll-ins) and 0.726 ± 0.027 with 26, 0.708 with 122 in 200 (the previous defaults, no near
+    roll-ins); "both" without the near roll-ins 0.691 with 28 in 40. The baseline's π is the same under
+    "policy" and "both" (its searches do not use θ)."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
@@ -213,7 +219,7 @@ class Config:
     0) and head-up close at 4, 4, 6, 3, 4, 4 of 8 (5, 3, 8, 5, 5, 0): these are the defaults. All six from
     ±25 cm with π learning from them too (``rollins_wide`` None, "searched"): 0.674 ± 0.020 with 10 in 40,
     head-right at 45, 38, 2, 50."""
-    rollins_wide: int | None = 6
+    rollins_wide: int | None = 10
     """How many of each iteration's roll-ins start within ±``rollin_lateral`` (the last ones; the others start
     from Δ itself), None: all of them. Ignored when ``rollin_lateral`` is None. A few wide roll-ins put searched
     states on both sides of the ball while most of the data still comes from where the trials start. Measured
@@ -227,7 +233,7 @@ class Config:
     from a wide start label H-R on the left of the ball in the first steps, before the head or body has
     turned to the ball (seeds 0–3, all six roll-ins from ±25 cm: 33 of the 65 H-R labels 10 cm or more to
     the left within 5 steps of the start, 44 within 10)."""
-    rollins_near: int = 0
+    rollins_near: int = 4
     """How many of the wide roll-ins (the last ones, ``is_wide``) start near the ball instead of beside Δ: at a
     distance drawn in [``pistam.rollin.NEAR_MIN``, ``near_distance``] (m), Δ's own lateral offset and heading,
     head and arms at rest. 0: none (ignored when ``rollin_lateral`` is None). The paper's head-up heat-map is
@@ -236,7 +242,10 @@ class Config:
     0–3 (π-STAM's π_3, README "Roll-ins from near the ball for θ"), statements where the world makes them true:
     four near roll-ins added to the twelve (``rollins`` 16, ``rollins_wide`` 10) hold head-up close at 7, 6,
     8, 6 of 8 cells (0: 4, 4, 6, 3) but head-right on the left at 10, 11, 34, 34 of 50 (0: 34, 30, 40, 38),
-    with 26 handovers in 40 (0: 26); two: 6, 6, 7, 6 and 36, 11, 31, 2, with 25."""
+    with 26 handovers in 40 (0: 26); two: 6, 6, 7, 6 and 36, 11, 31, 2, with 25. With θ on the mirror images
+    too (``mirror`` "both", the default) four near roll-ins hold head-up close at 6, 6, 8, 6, 6, 6 of 8 on seeds
+    0–5 and head-right on the left at 38, 39, 33, 15, 46, 48 of 50, with 35 handovers in 40 over seeds 0–3
+    (0.752 ± 0.033; the previous defaults, 0 and "policy": 0.726 ± 0.027 with 26): the default."""
     near_distance: float = 0.25
     """Farthest start distance (m) of the near roll-ins (``rollins_near``)."""
     trials: int = 10
@@ -364,6 +373,7 @@ class Config:
             rollin_lateral=None,
             rollins_wide=None,
             wide_steps=None,
+            rollins_near=0,
             horizon=2,
             simulations_per_legal=1,
             d0_per_action=4,

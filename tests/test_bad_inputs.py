@@ -54,27 +54,29 @@ CONFIG_CASES = [
 
 
 def test_rollins_near_must_be_some_of_the_wide_rollins():
-    with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, the wide roll-ins = 6\]"):
-        Config(rollins_near=7)
+    with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, the wide roll-ins = 10\]"):
+        Config(rollins_near=11)
+    with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, the wide roll-ins = 3\]"):
+        Config(rollins_wide=3)
     with pytest.raises(ValueError, match=r"rollins_near must be an int in \[0, 1000\]"):
         Config(rollins_near=-1)
     with pytest.raises(ValueError, match=r"near_distance must be a finite number in \[0.1, 0.6\]"):
         Config(near_distance=0.05)
-    assert Config(rollins_near=6).rollins_near == 6
+    assert Config(rollins_near=10).rollins_near == 10 and Config(rollins_wide=3, rollins_near=3).rollins_near == 3
     assert Config(rollin_lateral=None, rollins_near=99).rollins_near == 99  # no wide starts: ignored
 
 
-@pytest.mark.parametrize("wide", [13, -1, True, 1.0])
+@pytest.mark.parametrize("wide", [17, -1, True, 1.0])
 def test_rollins_wide_must_count_some_of_the_rollins(wide):
-    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 12\]"):
+    with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 16\]"):
         Config(rollin_lateral=0.2, rollins_wide=wide)
     with pytest.raises(ValueError, match=r"rollins_wide must be None or an int in \[0, rollins = 6\]"):
         Config(rollins=6, rollins_wide=wide)
-    assert Config(rollin_lateral=0.2, rollins_wide=11).rollins_wide == 11
+    assert Config(rollin_lateral=0.2, rollins_wide=15).rollins_wide == 15
     assert Config(rollin_lateral=None, rollins_wide=99, wide_steps=99).rollins_wide == 99  # no wide starts: ignored
     with pytest.raises(ValueError, match='policy_data must be "searched" or "all" when every roll-in is wide'):
-        Config(rollins_wide=12)
-    assert Config(rollins_wide=12, policy_data="searched").rollins_wide == 12
+        Config(rollins_wide=16)
+    assert Config(rollins_wide=16, policy_data="searched").rollins_wide == 16
 
 
 @pytest.mark.parametrize(("field", "value", "message"), CONFIG_CASES, ids=[f"{c[0]}={c[1]!r}" for c in CONFIG_CASES])

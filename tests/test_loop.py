@@ -609,3 +609,22 @@ def test_rollins_near_start_the_last_wide_rollins_near_the_ball():
     assert along.max() - along.min() > 0.05  # drawn, not fixed
     far = config.replace(near_distance=0.6)
     assert max(np.hypot(*rollin_reset(env, far, s, 3)[[x, y]]) for s in range(12)) > 0.3
+
+
+def test_every_named_variant_of_the_loop_benchmark_is_a_valid_config():
+    """``benchmarks/loop_variants.py`` runs each named variant as the defaults with a few fields changed; a
+    default that makes one of them invalid (e.g. fewer roll-ins than ``rollins_wide``) must be caught here."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "loop_variants.py"
+    spec = importlib.util.spec_from_file_location("loop_variants", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert {"default", "paper", "previous-default", "near-4-both"} <= set(module.VARIANTS)
+    for name, overrides in module.VARIANTS.items():
+        config = Config(record=False).replace(**overrides)
+        assert all(getattr(config, k) == v for k, v in overrides.items()), name
+    assert Config().replace(**module.VARIANTS["near-4-both"]) == Config()  # the defaults, named
+    previous = Config().replace(**module.VARIANTS["previous-default"])
+    assert (previous.rollins, previous.rollins_wide, previous.rollins_near, previous.mirror) == (12, 6, 0, "policy")
