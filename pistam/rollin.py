@@ -42,7 +42,7 @@ def is_wide(config: Config, k: int) -> bool:
 
 def is_near(config: Config, k: int) -> bool:
     """Whether wide roll-in k starts near the ball (``Config.rollins_near``: the last ones)."""
-    return is_wide(config, k) and k >= config.rollins - config.rollins_near
+    return config.rollins_near > 0 and is_wide(config, k) and k >= config.rollins - config.rollins_near
 
 
 def rollin_length(config: Config, k: int) -> int:

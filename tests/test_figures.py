@@ -168,7 +168,7 @@ def test_social_rule_has_one_green_bar_at_the_argmax(eye_contact):
         best = int(np.argmax(values[attention]))
         assert is_green.index(True) == best
         tops = np.array([bar.get_y() + bar.get_height() for bar in bars])
-        assert int(np.argmax(tops)) == best
+        assert tops[best] == tops.max()  # the tallest (θ on the mirror images ties mirror actions at Δ's centre)
         assert ACTION_NAMES[best] in ax.get_title()
     assert [t.get_text() for t in axes["eye_contact"].get_xticklabels()] == list(ACTION_NAMES)
 

@@ -156,7 +156,7 @@ def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     frame["action"] = np.r_[np.zeros(30, int), np.full(30, 3), np.full(30, 5)]
     frame["source"] = ["d0"] * 30 + ["uct"] * 60
     frame["t"] = np.r_[np.zeros(30, int), np.arange(1, 31), np.arange(61, 91)]  # roll-in 0 and roll-in 2 (T = 30)
-    config = Config(rollin_lateral=0.25, rollins=3, rollins_wide=1, policy_data="delta", mirror="none")
+    config = Config(rollin_lateral=0.25, rollins=3, rollins_wide=1, policy_data="delta", mirror="none", rollins_near=0)
     delta, theta = fit_models(frame, config, 1)
     assert list(delta.classes_) == [3]
     assert theta.n_samples[[0, 3, 5]].tolist() == [0, 30, 30]
@@ -360,7 +360,7 @@ def test_epsilon_inactive_is_the_chance_of_the_actions_theta_has_no_data_of():
     from pistam.env.simulator import HandoverSimulator
     from pistam.loop import fit_models, search_state
 
-    config = Config.quick(epsilon=0.6, epsilon_schedule="decay", d0_per_action=10)
+    config = Config.quick(epsilon=0.6, epsilon_schedule="decay", d0_per_action=10, mirror="policy")
     d0 = config_dataset(config)
     seen = d0[d0["action"] < 9]  # θ has a mixture for 9 of the 27 actions only
     _, partial = fit_models(seen, config, 0)
@@ -531,7 +531,7 @@ def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
     from pistam.seeds import theta_seed
     from pistam.sta import fit_theta
 
-    config = Config.quick()
+    config = Config.quick(mirror="policy")  # θ on D as it is, so that fit_theta of the same pairs is comparable
     d0 = config_dataset(config)
     plain_policy, plain = fit_models(d0, config.replace(theta_shrinkage=0.0), 1)
     policy, shrunk = fit_models(d0, config.replace(theta_shrinkage=10.0), 1)
@@ -591,7 +591,7 @@ def test_rollins_near_start_the_last_wide_rollins_near_the_ball():
 
     config = Config.quick(rollin_lateral=0.3, rollins=4, rollins_wide=3, rollins_near=2, policy_data="delta")
     assert [is_near(config, k) for k in range(4)] == [False, False, True, True]
-    assert not any(is_near(config.replace(rollins_near=0), k) for k in range(4))
+    assert not any(is_near(config.replace(rollins_near=0), k) for k in range(8))  # none, whatever k
     assert not any(is_near(config.replace(rollin_lateral=None), k) for k in range(4))
     env = config.make_env()
     x, y, yaw = (FEATURE_INDEX[n] for n in ("base_x", "base_y", "base_yaw"))
