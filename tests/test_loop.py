@@ -179,11 +179,11 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     frame = pd.DataFrame(rng.normal(size=(90, len(FEATURE_NAMES))), columns=list(FEATURE_NAMES))
     frame["action"] = np.r_[np.zeros(30, int), np.ones(40, int), np.full(20, 2)]
     frame["source"] = ["d0"] * 30 + ["uct"] * 60
-    _, theta_all = fit_models(frame, Config(theta_data="all"), 1)
-    _, theta_searched = fit_models(frame, Config(theta_data="searched"), 1)
+    _, theta_all = fit_models(frame, Config(theta_data="all", mirror="policy"), 1)  # θ on D as it is
+    _, theta_searched = fit_models(frame, Config(theta_data="searched", mirror="policy"), 1)
     assert theta_all.n_samples[:3].tolist() == [30, 40, 20]
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
-    _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact"), 1)
+    _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact", mirror="policy"), 1)
     assert theta_prior.n_samples[:3].tolist() == [30, 40, 20]  # a prior D0 stays in θ
     plain, _ = fit_models(frame, Config(mirror="none"), 1)  # labels 0 and 1 are mirror images
     balanced, _ = fit_models(frame, Config(class_weight="balanced", mirror="none"), 1)
