@@ -74,7 +74,6 @@ VARIANTS: dict[str, dict] = {
     "previous-default": dict(THETA_WIDE, epsilon_schedule="all-first"),
     "near-2": dict(rollins=14, rollins_wide=8, rollins_near=2),
     "near-4": dict(rollins=16, rollins_wide=10, rollins_near=4),
-    "near-2of6": dict(rollins_near=2),
     "near-4-both": dict(rollins=16, rollins_wide=10, rollins_near=4, mirror="both"),
     "near-4-wide-8": dict(rollins=18, rollins_wide=12, rollins_near=4),
     "all-first-hgb": dict(

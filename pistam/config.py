@@ -42,9 +42,8 @@ class Config:
     rollins: int = 16
     """Roll-ins per iteration, each from its own s_0 ~ Δ (Algorithm 1 has one; the paper gives no number), the
     last ``rollins_wide`` (10) of them short ones for θ, six from wider starts (``rollin_lateral``) and four
-    from near the ball (``rollins_near``): six from Δ give
-    720 UCT labels per iteration; with one, D holds too few labels near the ball after N = 3 iterations for
-    any classifier to imitate the search (README)."""
+    from near the ball (``rollins_near``): six from Δ give 720 UCT labels per iteration; with one, D holds too
+    few labels near the ball after N = 3 iterations for any classifier to imitate the search (README)."""
     horizon: int = 4
     """H, UCT levels per search and the look-ahead window (paper: 4)."""
     epsilon: float = 0.3

@@ -84,7 +84,8 @@ def rollin_rng(seed: int, iteration: int, rollin: int | None = None) -> np.rando
 
 
 def lateral_rng(start: int) -> np.random.Generator:
-    """The lateral offset of the Δ start of seed ``start``."""
+    """The redrawn offset of the Δ start of seed ``start``: its lateral offset for a wide roll-in, its distance for
+    a near one (``pistam.rollin.rollin_reset``)."""
     return _generator(start, LATERAL_SALT)
 
 
