@@ -76,6 +76,8 @@ VARIANTS: dict[str, dict] = {
     "near-4": dict(rollins=16, rollins_wide=10, rollins_near=4),
     "near-4-both": dict(rollins=16, rollins_wide=10, rollins_near=4, mirror="both"),
     "near-4-wide-8": dict(rollins=18, rollins_wide=12, rollins_near=4),
+    "hgb-mirror-theta": dict(policy="hist_gradient_boosting", mirror="theta"),
+    "hgb-mirror-theta-inactive": dict(policy="hist_gradient_boosting", mirror="theta", epsilon_inactive=1.0),
     "all-first-hgb": dict(
         epsilon_schedule="all-first", policy="hist_gradient_boosting", epsilon_inactive=1.0, mirror="none"
     ),

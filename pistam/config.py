@@ -74,8 +74,11 @@ class Config:
     the nearer one at 42 of the 49 searched states with a hand within grasp reach. Measured over seeds 0–3
     (π-STAM's π_3, README): with the GMM, 0.3 gives 0.601 ± 0.038 with 10 handovers in 40 and 1.0 (always
     legal) 0.564 ± 0.039 with 3, against 0.619 ± 0.047 with 11 for None, which stays the default; with
-    gradient boosting as π, 1.0 gives 0.720 ± 0.031 with 25 (every seed ≥ 5/10), against 0.728 ± 0.037 with 17
-    with θ on all of D, so the gradient-boosting run uses 1.0."""
+    gradient boosting as π, 1.0 gave 0.720 ± 0.031 with 25 (every seed ≥ 5/10), against 0.728 ± 0.037 with 17
+    with θ on all of D (``mirror`` "none"). With θ on the mirror images (``mirror`` "theta" or "both") both
+    hands' closes come together, and None serves gradient boosting too: seed 0 with "theta" scores 0.795 with
+    7/10 at 0.29× the baseline's expansions per search at iteration 3, against 0.768 with 8/10 at 0.40× with
+    1.0 (README, "With histogram gradient boosting as π")."""
     afforded_top: int = 6
     """At least this many of the most afforded actions are legal by affordance: λ of Eq. 2 is lowered to the
     k-th largest f_a(s) wherever that is below ½ f_max (0: Eq. 2 alone, the paper). With ½ f_max about 1.3
@@ -154,29 +157,29 @@ class Config:
     against 2–16 (README, "The roll-in mixture and θ's data"). With gradient boosting as π it goes the other
     way: over seeds 0–3 "all" gives 0.744 ± 0.040 with 25 handovers in 40 trials against 0.734 ± 0.038 with 19
     (README, "With histogram gradient boosting as π"; earlier physics). With the current physics the searched
-    pairs and ``epsilon_inactive`` 1 give it 25 handovers in 40 against 17 for "all", and that run is made so."""
+    pairs and ``epsilon_inactive`` 1 gave it 25 handovers in 40 against 17 for "all"; with θ on the mirror
+    images the gradient-boosting run uses the searched pairs with ``epsilon_inactive`` None."""
     mirror: str = "both"
-    """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none" (Eq. 3
-    and the classifier on D as it is, the paper), "policy" (π_i on D and its mirror image; θ_i Eq. 3 on D),
-    "theta" or "both". The handover world is exactly left–right symmetric, so (mirror(s), mirror(a)) is as
-    true a label as (s, a): a close of the right hand next to the ball teaches closing the left one where the
-    ball is on the left. D itself is unchanged. Without it π-STAM's data often hold one hand's closes and not
-    the other's (seed 0, iteration 3: 14 right-hand closes and no left-hand one; the baseline's 18 and 17).
-    Measured over seeds 0–3 (π_3, README "Mirror images of D"): "policy" scores 0.676 ± 0.051 with 19
-    handovers in 40 trials (π-STAM) and 0.700 ± 0.061 with 30 (baseline), against 0.650 ± 0.051 with 9 and
-    0.674 ± 0.069 with 23 for "none"; "both" 0.685 ± 0.054 with 16 (π-STAM, the same baseline). Head-right
-    holds on the left of the ball at 4, 25, 2, 10 of the 50 cells where the world makes it true ("none": 44,
-    0, 40, 0; "both": 1, 3, 0, 0), head-up close at 5, 3, 8, 5 of 8 ("none": 4, 2, 2, 4). With gradient
-    boosting as π (``epsilon_inactive`` 1) "policy" gives the best π_2 of every seed (π-STAM 0.750–0.789 with
-    7–9 handovers) but π_3 collapses on two seeds of four (0.448 and 0.347, no handover; the baseline's on one,
-    0.265): π_3 0.600 with 17 in 40 (π-STAM) and 0.686 with 30 (baseline) against 0.712 with 23 for "none"
-    (π-STAM; the baseline's 0.775 with 34 is from an earlier state of the code), so the gradient-boosting run
-    is made with "none". "both" is the default together with the near roll-ins for θ (``rollins_near`` 4):
-    over seeds 0–3 (π-STAM's π_3, README "Roll-ins from near the ball for θ") 0.752 ± 0.033 with 35 handovers
-    in 40 trials, on 50 trials per seed 0.741 with 161 in 200, against "policy" 0.720 ± 0.059 with 26 (the same
-    near roll-ins) and 0.726 ± 0.027 with 26, 0.708 with 122 in 200 (the previous defaults, no near
-    roll-ins); "both" without the near roll-ins 0.691 with 28 in 40. The baseline's π is the same under
-    "policy" and "both" (its searches do not use θ)."""
+    """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none" (Eq. 3 and
+    the classifier on D as it is, the paper), "policy" (π_i on D and its mirror image; θ_i Eq. 3 on D), "theta"
+    or "both". The handover world is exactly left–right symmetric, so (mirror(s), mirror(a)) is as true a label
+    as (s, a): a close of the right hand next to the ball teaches closing the left one where the ball is on the
+    left. D itself is unchanged. Without it π-STAM's data often hold one hand's closes and not the other's (seed
+    0, iteration 3: 14 right-hand closes and no left-hand one; the baseline's 18 and 17). Measured over seeds 0–3
+    (π_3, README "Mirror images of D"): "policy" scores 0.676 ± 0.051 with 19 handovers in 40 trials (π-STAM) and
+    0.700 ± 0.061 with 30 (baseline), against 0.650 ± 0.051 with 9 and 0.674 ± 0.069 with 23 for "none"; "both"
+    0.685 ± 0.054 with 16 (π-STAM, the same baseline). Head-right holds on the left of the ball at 4, 25, 2, 10
+    of the 50 cells where the world makes it true ("none": 44, 0, 40, 0; "both": 1, 3, 0, 0), head-up close at 5,
+    3, 8, 5 of 8 ("none": 4, 2, 2, 4). With gradient boosting as π (``epsilon_inactive`` 1) "policy" gives the
+    best π_2 of every seed (π-STAM 0.750–0.789 with 7–9 handovers) but π_3 collapses on two seeds of four (0.448
+    and 0.347, no handover; the baseline's on one, 0.265): π_3 0.600 with 17 in 40 (π-STAM) and 0.686 with 30
+    (baseline) against 0.712 with 23 for "none" (π-STAM; the baseline's 0.775 with 34 is from an earlier state of
+    the code), so the gradient-boosting run keeps π off the mirror images ("theta"). "both" is the default
+    together with the near roll-ins for θ (``rollins_near`` 4): over seeds 0–3 (π-STAM's π_3, README "Roll-ins
+    from near the ball for θ") 0.752 ± 0.033 with 35 handovers in 40 trials, on 50 trials per seed 0.741 with 161
+    in 200, against "policy" 0.720 ± 0.059 with 26 (the same near roll-ins) and 0.726 ± 0.027 with 26, 0.708 with
+    122 in 200 (the previous defaults, no near roll-ins); "both" without the near roll-ins 0.691 with 28 in 40.
+    The baseline's π is the same under "policy" and "both" (its searches do not use θ)."""
     affordance: str = "likelihood"
     """What f_a of Eq. 2 is: "likelihood" — p(s | a), each action's mixture fitted on its own states (Eq. 3,
     the paper), or "joint" — p(s, a) = p(s | a) · n_a / n, the same mixtures weighted by each action's share
