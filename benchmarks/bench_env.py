@@ -1,11 +1,13 @@
 """Env steps per second against the raw ``mj_step`` rate for the same number of physics substeps.
 
-    python benchmarks/bench_env.py [--steps 2000]
+    python benchmarks/bench_env.py [--steps 2000] [--without-ik]
 
 Both are measured in the same run on the same model; the ratio is the env's overhead (IK, features, the
 human's processes, reward) over bare physics. The raw rate is that of a fresh ``MjData`` at rest; the env's
 own ``mj_step`` calls, timed inside a second pass over the same actions, run on the states the env visits
-(arms moving, the ball held), and the ratio against them is printed too.
+(arms moving, the ball held), and the ratio against them is printed too. ``--without-ik`` also times the same
+actions with the arm IK replaced by nothing (the arm actions then leave the arm's targets alone: not the
+world, a floor for the overhead of everything else).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--without-ik", action="store_true", help="also time the steps with the arm IK skipped")
     args = parser.parse_args()
 
     env = HandoverEnv()
@@ -60,6 +63,18 @@ def main() -> None:
     finally:
         mujoco.mj_step = real_step
 
+    without_ik = None
+    if args.without_ik:
+        env.reset(seed=args.seed)
+        env._reach = lambda side, step_base: None  # the IK's share of the step
+        start = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(int(a))
+            if terminated or truncated:
+                env.reset()
+        without_ik = time.perf_counter() - start
+        del env._reach
+
     snapshot = env.get_state()
     start = time.perf_counter()
     for _ in range(args.steps):
@@ -79,6 +94,11 @@ def main() -> None:
         f"env's own mj_step x{env.n_substeps} {args.steps / inside[0]:9.0f} steps/s  "
         f"({1e3 * inside[0] / args.steps:.3f} ms; env step / this: {env_seconds / inside[0]:.2f})"
     )
+    if without_ik is not None:
+        print(
+            f"env.step, no IK   {args.steps / without_ik:9.0f} steps/s  ({1e3 * without_ik / args.steps:.3f} ms; "
+            f"/ raw: {without_ik / physics_seconds:.2f}, / its own mj_step: {without_ik / inside[0]:.2f})"
+        )
     print("env step time / raw physics time for the same substeps:")
     print(f"ratio: {env_seconds / physics_seconds:.2f}")
 
