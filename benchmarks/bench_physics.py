@@ -4,7 +4,8 @@
 
 One action simulates 0.1 s. First the profile of one ``mj_step`` of the scene, from the same model with a
 part of the pipeline switched off (``mjDSBL_CONTACT``: collision detection and contacts;
-``mjDSBL_CONSTRAINT``: every constraint, i.e. joint limits, the grip welds and contacts), then raw physics
+``mjDSBL_CONSTRAINT``: every constraint, i.e. joint limits, the grip welds and contacts) and the constraint
+solver's iterations per substep over the scripted controller's trials, then raw physics
 per action (``mj_step × n_substeps`` from the same state) at the earlier (2 ms × 50) and the current physics
 (4 ms × 25), side by side, each the fastest of five interleaved passes, and the scripted controller's
 trials under each (the world must behave alike).
@@ -37,6 +38,23 @@ def _seconds_per_step(model: mujoco.MjModel, start: mujoco.MjData, steps: int, n
     return (time.perf_counter() - begin) / steps
 
 
+def _solver_iterations(env: HandoverEnv, seeds: list[int], steps: int) -> tuple[float, int]:
+    """Mean and largest number of constraint-solver iterations per substep over the scripted trials."""
+    counts, real_step = [], mujoco.mj_step
+
+    def counted(model, data, nstep=1):
+        for _ in range(nstep):  # the same substeps one call at a time
+            real_step(model, data)
+            counts.append(int(data.solver_niter[0]))
+
+    mujoco.mj_step = counted
+    try:
+        evaluate(env, scripted_action, seeds=seeds, steps=steps)
+    finally:
+        mujoco.mj_step = real_step
+    return float(np.mean(counts)), max(counts)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--actions", type=int, default=2000)
@@ -60,6 +78,11 @@ def main() -> None:
     for name in ("contacts", "constraints"):
         share = 100 * (1 - best[name] / best["all"])
         print(f"  {name}: {share:.0f} % of it ({best[name] * 1e6:.2f} µs without)")
+    mean_iterations, most = _solver_iterations(env, seeds, config.trial_steps)
+    print(
+        f"  solver ({mujoco.mjtSolver(model.opt.solver).name}, at most {model.opt.iterations} iterations): "
+        f"{mean_iterations:.2f} iterations per substep on average over the scripted trials, at most {most}"
+    )
     env.close()
 
     envs = {
