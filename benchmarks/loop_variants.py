@@ -134,10 +134,13 @@ VARIANTS: dict[str, dict] = {
 """The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
 
 
-def run_variant(name: str, overrides: dict, out: Path, algorithms: tuple[str, ...], seed: int) -> pd.DataFrame:
+def run_variant(
+    name: str, overrides: dict, out: Path, algorithms: tuple[str, ...], seed: int, workers: int | None = None
+) -> pd.DataFrame:
+    """One variant with one seed, its searches on ``workers`` processes (None: every core)."""
     config = Config(record=False, algorithms=algorithms, seed=seed).replace(**overrides)
     folder = out / (name if seed == 0 else f"{name}-seed{seed}")
-    experiment = reproduce(config, folder, figures=False, progress=False, ladder=False, overwrite=True)
+    experiment = reproduce(config, folder, figures=False, progress=False, ladder=False, overwrite=True, workers=workers)
     trials = experiment.tables["trials"].groupby(["algorithm", "iteration"])["success"].sum().rename("handovers")
     table = experiment.tables["iterations"].join(trials, on=["algorithm", "iteration"])
     return table.assign(variant=name, seed=seed)
@@ -158,7 +161,8 @@ def main() -> None:
     out = Path(args.out)
     algorithms = tuple(args.algorithms.split(","))
     seeds = [int(s) for s in args.seeds.split(",")]
-    jobs = [delayed(run_variant)(n, o, out, algorithms, seed) for seed in seeds for n, o in chosen.items()]
+    inner = 1 if args.workers > 1 else None  # several runs at once: each on one core, not a pool over all of them
+    jobs = [delayed(run_variant)(n, o, out, algorithms, seed, inner) for seed in seeds for n, o in chosen.items()]
     frames = Parallel(n_jobs=args.workers)(jobs)
     table = pd.concat(frames, ignore_index=True)
     out.mkdir(parents=True, exist_ok=True)
