@@ -21,6 +21,17 @@ import numpy as np
 from pistam.env import N_ACTIONS, HandoverEnv
 
 
+def _play(env: HandoverEnv, actions: np.ndarray, seed: int) -> float:
+    """Seconds to step ``actions`` from ``reset(seed=seed)``, resetting wherever an episode ends."""
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(int(a))
+        if terminated or truncated:
+            env.reset()
+    return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=2000)
@@ -29,14 +40,8 @@ def main() -> None:
     args = parser.parse_args()
 
     env = HandoverEnv()
-    env.reset(seed=args.seed)
     actions = np.random.default_rng(args.seed).integers(N_ACTIONS, size=args.steps)
-    start = time.perf_counter()
-    for a in actions:
-        _, _, terminated, truncated, _ = env.step(int(a))
-        if terminated or truncated:
-            env.reset()
-    env_seconds = time.perf_counter() - start
+    env_seconds = _play(env, actions, args.seed)
 
     model, data = env.model, mujoco.MjData(env.model)
     mujoco.mj_forward(model, data)
@@ -53,26 +58,16 @@ def main() -> None:
         real_step(*args, **kwargs)
         inside[0] += time.perf_counter() - t0
 
-    env.reset(seed=args.seed)
     mujoco.mj_step = timed_step
     try:
-        for a in actions:
-            _, _, terminated, truncated, _ = env.step(int(a))
-            if terminated or truncated:
-                env.reset()
+        _play(env, actions, args.seed)
     finally:
         mujoco.mj_step = real_step
 
     without_ik = None
     if args.without_ik:
-        env.reset(seed=args.seed)
         env._reach = lambda side, step_base: None  # the IK's share of the step
-        start = time.perf_counter()
-        for a in actions:
-            _, _, terminated, truncated, _ = env.step(int(a))
-            if terminated or truncated:
-                env.reset()
-        without_ik = time.perf_counter() - start
+        without_ik = _play(env, actions, args.seed)
         del env._reach
 
     snapshot = env.get_state()
