@@ -25,6 +25,8 @@ THETA_WIDE = dict(
 )
 """Six short roll-ins (10 steps) from ±25 cm beside the six from Δ, their pairs for θ alone, none from near the
 ball, π alone on the mirror images (with "all-first": the previous defaults)."""
+PREVIOUS_DEFAULT = dict(THETA_WIDE, epsilon_schedule="all-first")
+"""The defaults before the near roll-ins and θ on the mirror images (named twice below: the README cites both)."""
 NO_WIDE = dict(rollin_lateral=None)
 """Every roll-in from Δ: the settings measured before the wide roll-ins for θ existed."""
 
@@ -70,8 +72,8 @@ VARIANTS: dict[str, dict] = {
     "theta-wide-6x10": THETA_WIDE,
     "theta-wide-6x10-both": dict(THETA_WIDE, mirror="both"),
     "all-first": dict(epsilon_schedule="all-first"),
-    "all-first-theta-wide": dict(THETA_WIDE, epsilon_schedule="all-first"),
-    "previous-default": dict(THETA_WIDE, epsilon_schedule="all-first"),
+    "all-first-theta-wide": PREVIOUS_DEFAULT,
+    "previous-default": PREVIOUS_DEFAULT,
     "near-2": dict(rollins=14, rollins_wide=8, rollins_near=2),
     "near-4": dict(rollins=16, rollins_wide=10, rollins_near=4),
     "near-4-both": dict(rollins=16, rollins_wide=10, rollins_near=4, mirror="both"),
