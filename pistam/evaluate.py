@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pistam.boosting import compiled
 from pistam.env import HandoverEnv
 from pistam.events import Observer
 
@@ -27,10 +28,12 @@ class Trial:
 
 
 def greedy(policy) -> Callable[[np.ndarray], int]:
-    """The policy's most probable action at a state."""
+    """The policy's most probable action at a state (a gradient-boosting π through its compiled twin,
+    ``pistam.boosting``: the same actions, an order of magnitude sooner)."""
+    model = compiled(policy)
 
     def act(features: np.ndarray) -> int:
-        return int(policy.predict(features[None, :])[0])
+        return int(model.predict(features[None, :])[0])
 
     return act
 

@@ -34,6 +34,7 @@ from tqdm.auto import tqdm
 
 from pistam import artifacts
 from pistam.aggregation import aggregate, check_dataset, deduplicate, pairs_to_frame
+from pistam.boosting import compiled
 from pistam.config import Config
 from pistam.datasets import config_dataset
 from pistam.env import ACTION_NAMES, FEATURE_NAMES, FEATURE_SCALE, N_ACTIONS, HandoverEnv
@@ -206,6 +207,7 @@ def improve(
     searches as it goes (``pistam.rollin.guided_rollin``) and the roll-ins run on the workers instead.
     """
     policy, theta = models
+    policy = compiled(policy)  # a gradient-boosting π travels to the workers as plain arrays (pistam.boosting)
     task = SearchTask(config, watch.algorithm, theta, policy, watch.iteration, watch.wants_trace)
     searched = []
     with engine(workers, dask) as pool:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pistam.boosting import compiled
 from pistam.config import Config
 from pistam.env import HandoverEnv
 from pistam.env.simulator import HandoverSimulator
@@ -27,8 +28,9 @@ if TYPE_CHECKING:
 
 
 def sample(policy, obs: np.ndarray, rng: np.random.Generator) -> int:
-    """π̃_{i-1}'s action at ``obs``: drawn from the classifier's class posterior."""
-    proba = policy.predict_proba(obs[None, :])[0]
+    """π̃_{i-1}'s action at ``obs``: drawn from the classifier's class posterior (``pistam.boosting.compiled``:
+    a gradient-boosting π's own probabilities, to the bit, sooner)."""
+    proba = compiled(policy).predict_proba(obs[None, :])[0]
     return int(policy.classes_[rng.choice(len(proba), p=proba)])
 
 

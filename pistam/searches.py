@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pistam.boosting import compiled
 from pistam.config import Config
 from pistam.env import FEATURE_SCALE, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
@@ -78,10 +79,11 @@ def rollout_function(config: Config, policy=None):
 def preference_function(policy):
     """(A,) probabilities of π_{i-1} at a state, every action (0 for labels π has not seen)."""
     classes = np.asarray(policy.classes_, dtype=np.int64)
+    model = compiled(policy)
 
     def prefer(features: np.ndarray) -> np.ndarray:
         scores = np.zeros(N_ACTIONS)
-        scores[classes] = policy.predict_proba(features[None, :])[0]
+        scores[classes] = model.predict_proba(features[None, :])[0]
         return scores
 
     return prefer
