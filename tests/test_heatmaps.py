@@ -1,6 +1,8 @@
 """Behaviour of pistam.heatmaps: grids over base positions, φ, the snapshot-built reference robot, the two
 normalisations, and the paper's three heat-map statements (Sec. V-B) as cell fractions over the 5 cm grid."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -351,3 +353,27 @@ def test_relative_log_maps_and_afforded_cells_are_eq_2_cell_by_cell():
     np.testing.assert_array_equal(afforded, [[[True, True, True]], [[True, True, True]]])
     maps[1].log_values[0, 1] = -1.0 - np.log(2.0) - 1e-9
     assert not heatmaps.afforded_cells(maps)[1, 0, 1]
+
+
+DEFAULT_THETA_3 = Path(__file__).parent / "data" / "default_run_theta_3.npz"
+"""θ_3 of π-STAM in the default run (``make reproduce``, seed 0), copied from
+``data/runs/reproduce/pistam/iteration_03/theta.npz``; copy it again when a default changes."""
+
+
+def test_the_default_runs_theta_3_holds_the_papers_statements_over_the_5_cm_grid():
+    from pistam.heatmaps import affordance_heatmaps, config_world_gains
+
+    theta = Theta.load(DEFAULT_THETA_3)
+    world = config_world_gains(Config())
+    rows = {r["statement"]: r for r in paper_statements(affordance_heatmaps(theta), ACTION_NAMES, world)}
+    assert set(rows) == {"body_forward_far", "body_forward_near", "head_right_left", "head_up_close"}
+    regions = heatmaps.statement_regions(*np.meshgrid(world.x, world.y))
+    assert {name: rows[name]["cells"] for name in rows} == {name: int(mask.sum()) for name, mask in regions.items()}
+    # body-forward above λ at ≥ 30 cm and below it within reach, wherever the world makes that true
+    for name in ("body_forward_far", "body_forward_near"):
+        assert rows[name]["holds_where_world"] == rows[name]["world_cells"] == 18
+    assert rows["body_forward_far"]["holds"] >= 0.9 * rows["body_forward_far"]["cells"]
+    assert rows["body_forward_near"]["holds"] == rows["body_forward_near"]["cells"]
+    # head-right on the left and head-up close: at most (not all) of the cells where the world makes them true
+    assert rows["head_right_left"]["holds_where_world"] >= 0.75 * rows["head_right_left"]["world_cells"]
+    assert rows["head_up_close"]["holds_where_world"] >= 0.75 * rows["head_up_close"]["world_cells"]
