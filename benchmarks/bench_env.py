@@ -1,13 +1,15 @@
 """Env steps per second against the raw ``mj_step`` rate for the same number of physics substeps.
 
-    python benchmarks/bench_env.py [--steps 2000] [--without-ik]
+    python benchmarks/bench_env.py [--steps 2000] [--without-ik] [--without-features]
 
 Both are measured in the same run on the same model; the ratio is the env's overhead (IK, features, the
 human's processes, reward) over bare physics. The raw rate is that of a fresh ``MjData`` at rest; the env's
 own ``mj_step`` calls, timed inside a second pass over the same actions, run on the states the env visits
 (arms moving, the ball held), and the ratio against them is printed too. ``--without-ik`` also times the same
 actions with the arm IK replaced by nothing (the arm actions then leave the arm's targets alone: not the
-world, a floor for the overhead of everything else).
+world, a floor for the overhead of everything else); ``--without-features`` then also replaces the feature
+read by the start's vector (the reward is computed on it): what is left is the human's processes, the reward,
+the kinematics after the physics and the step's own bookkeeping.
 """
 
 from __future__ import annotations
@@ -37,7 +39,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--without-ik", action="store_true", help="also time the steps with the arm IK skipped")
+    parser.add_argument(
+        "--without-features", action="store_true", help="then also with the feature read skipped (with --without-ik)"
+    )
     args = parser.parse_args()
+    if args.without_features and not args.without_ik:
+        parser.error("--without-features is measured on top of --without-ik; give both")
 
     env = HandoverEnv()
     actions = np.random.default_rng(args.seed).integers(N_ACTIONS, size=args.steps)
@@ -64,10 +71,15 @@ def main() -> None:
     finally:
         mujoco.mj_step = real_step
 
-    without_ik = None
+    floors = {}
     if args.without_ik:
         env._reach = lambda side, step_base: None  # the IK's share of the step
-        without_ik = _play(env, actions, args.seed)
+        floors["no IK"] = _play(env, actions, args.seed)
+        if args.without_features:
+            start_features = env.reset(seed=args.seed)[0]
+            env.features = lambda: start_features  # the feature read's share
+            floors["no IK, no read"] = _play(env, actions, args.seed)
+            del env.features
         del env._reach
 
     snapshot = env.get_state()
@@ -89,10 +101,10 @@ def main() -> None:
         f"env's own mj_step x{env.n_substeps} {args.steps / inside[0]:9.0f} steps/s  "
         f"({1e3 * inside[0] / args.steps:.3f} ms; env step / this: {env_seconds / inside[0]:.2f})"
     )
-    if without_ik is not None:
+    for label, seconds in floors.items():
         print(
-            f"env.step, no IK   {args.steps / without_ik:9.0f} steps/s  ({1e3 * without_ik / args.steps:.3f} ms; "
-            f"/ raw: {without_ik / physics_seconds:.2f}, / its own mj_step: {without_ik / inside[0]:.2f})"
+            f"env.step, {label:14s} {args.steps / seconds:9.0f} steps/s  ({1e3 * seconds / args.steps:.3f} ms; "
+            f"/ raw: {seconds / physics_seconds:.2f}, / its own mj_step: {seconds / inside[0]:.2f})"
         )
     print("env step time / raw physics time for the same substeps:")
     print(f"ratio: {env_seconds / physics_seconds:.2f}")
