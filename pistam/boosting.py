@@ -1,12 +1,12 @@
 """A fitted gradient-boosting π predicted for a handful of states at a time, bit for bit as scikit-learn does.
 
 scikit-learn's ``HistGradientBoostingClassifier`` predicts tree by tree: one call per iteration and class
-(100 iterations × 25 classes = 2 500 calls), about 33 ms for one state, whatever the number of states. A
+(100 iterations × 25 classes = 2 500 calls), 25–33 ms for one state here, whatever the number of states. A
 roll-in or an evaluation trial asks π for one state per step, so that call is most of its time.
 ``CompiledBoosting`` stacks the nodes of every tree in flat arrays and walks all the trees at once, one tree
 level per numpy step. It sums the leaf values in scikit-learn's order (the baseline, then iteration 0, 1, …,
 each a float64 add) and turns them into probabilities with the estimator's own loss, so ``predict_proba``
-returns the same bits as the estimator's (``tests/test_policy.py`` checks this over many states).
+returns the same bits as the estimator's (``tests/test_boosting.py`` checks this over many states).
 
 ``compiled(policy)`` gives, for a ``pistam.policy.make_policy`` pipeline around such a classifier, its compiled
 twin (built once per fitted model and process); any other policy comes back as it is.
