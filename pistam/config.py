@@ -32,6 +32,8 @@ POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta")
 AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
+ROLLIN_NOISES = ("none", "realistic")
+ROLLIN_WORLDS = ("nominal", "randomised")
 PRESETS = ("default", "paper")
 """The named configurations (``Config.preset``): the default run and the paper-literal one."""
 QUICK = dict(
@@ -160,6 +162,25 @@ class Config:
     near_distance: float = 0.25
     """Farthest start distance (m) of the near roll-ins (``rollins_near``). Paper: silent.
     Study: docs/studies/rollins-near.md."""
+    rollin_noise: str = "none"
+    """Noise in the roll-ins, after DART (Laskey et al. 2017): "none", or "realistic": π̃_{i-1} sees every roll-in
+    step through the realistic sensing factors of ``pistam.env.perturbations.LEVELS`` (noise, missed frames, one
+    step of latency) and a step may repeat the previous action, so the roll-ins reach the states a learner with a
+    real robot's sensors reaches; each search starts from the true state. Needs ``rollin_expert`` > 0.
+    Paper: "none". Study: docs/studies/reality-gap-training.md."""
+    rollin_world: str = "nominal"
+    """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is) or
+    "randomised": masses, actuators, friction, the partner and the start drawn at their realistic levels of
+    ``pistam.env.perturbations.LEVELS`` (domain randomisation, Tobin et al. 2017); a search keeps its roll-in's
+    world throughout. Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality-gap-training.md."""
+    augment_noise: int = 0
+    """Copies of each of π's training pairs with the realistic Gaussian sensor noise of
+    ``pistam.env.perturbations.LEVELS`` added to its features (``pistam.algorithm.augment``); θ is left as is.
+    Paper: 0. Study: docs/studies/reality-gap-training.md."""
+    augment_latency: int = 0
+    """k > 0 also trains π on the pairs (s_h, a*_{h+k}) along each search's best path: the state k steps late
+    and the action the true state needs (``pistam.algorithm.augment``). Paper: 0.
+    Study: docs/studies/reality-gap-training.md."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms. Paper: 10."""
     trial_steps: int = 60
@@ -235,6 +256,10 @@ class Config:
         need(self.rho > 0.0, "rho", "> 0")
         for name, choices in _CHOICES.items():
             need(isinstance(getattr(self, name), str) and getattr(self, name) in choices, name, f"one of {choices}")
+        perturbed = self.rollin_noise != "none" or self.rollin_world != "nominal"
+        need(not perturbed or self.rollin_expert > 0, "rollin_expert", "> 0 when the roll-ins are perturbed "
+             "(rollin_noise, rollin_world): their searches run inside the roll-in")  # fmt: skip
+        need(self.augment_latency < self.horizon, "augment_latency", f"an int in [0, horizon − 1 = {self.horizon - 1}]")
         need(isinstance(self.record, bool), "record", "true or false")
         need(
             isinstance(self.algorithms, tuple)
@@ -364,5 +389,7 @@ _CHOICES: dict[str, tuple[str, ...]] = {
     "affordance": AFFORDANCES,
     "epsilon_schedule": EPSILON_SCHEDULES,
     "mirror": MIRRORS,
+    "rollin_noise": ROLLIN_NOISES,
+    "rollin_world": ROLLIN_WORLDS,
 }
 """String fields and their allowed values."""

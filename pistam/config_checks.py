@@ -24,6 +24,8 @@ INT_BOUNDS: dict[str, tuple[int, int]] = {
     "afforded_top": (0, 27),
     "physics_substeps": (1, 1_000),
     "rollins_near": (0, 1_000),
+    "augment_noise": (0, 20),
+    "augment_latency": (0, 19),
 }
 """Integer fields and their inclusive bounds. The upper bounds keep a run feasible on one machine (a k_max of
 10⁶ asks for hundreds of GiB; 10⁹ roll-in steps for thousands of hours)."""

@@ -14,9 +14,15 @@ run in any order, on any worker, and draw the same numbers.
 | a start's lateral offset | ``[start seed, 0x1A7]`` | ``rollin.rollin_reset`` |
 | the search at (i, t) (UCT and ε of Eq. 2) | ``[seed, i, t]`` | ``searches.search_state`` |
 | a ladder trial's controller | ``[seed, trial seed, 0x7A1]`` | ``ladder`` |
+| π_i's noisy copies of its pairs (``Config.augment_noise``) | ``[seed, i, 0xA06]`` | ``augment.noisy_copies`` |
 | a random walk to search from (benchmarks, tests) | ``walk_seed`` | ``searches.walk_starts`` |
 
 Evaluation trial k starts from Δ with seed ``config.trial_seed + k`` (``pistam.config``).
+
+Two sets of seeds: the *development* seeds, on which the defaults were chosen (training seeds
+``DEVELOPMENT_SEEDS``, trials from ``Config.trial_seed`` = 10 000), and the *held-out* seeds, which no setting was
+chosen on and which the headline reports (training seeds ``HELD_OUT_SEEDS``, trials from ``HELD_OUT_TRIAL_SEED``;
+``pistam.experiments.heldout``).
 
 Two overlaps, kept because every run's numbers come from them: a ``SeedSequence`` pads its entropy with zeros,
 so guided roll-in 0 draws the roll-in stream of its iteration (the two never serve in one iteration); and the
@@ -32,6 +38,14 @@ POLICY_WORD, THETA_WORD, START_WORD = 1, 2, 0
 ROLLIN_SALT = 0x5011
 LATERAL_SALT = 0x1A7
 LADDER_SALT = 0x7A1
+AUGMENT_SALT = 0xA06
+
+DEVELOPMENT_SEEDS = (0, 1, 2, 3, 4, 5)
+"""The training seeds the defaults were compared on (with trials from ``Config.trial_seed``)."""
+HELD_OUT_SEEDS = (101, 102, 103, 104, 105)
+"""Five training seeds no setting was chosen on: the headline's."""
+HELD_OUT_TRIAL_SEED = 90_000
+"""Held-out trial k starts from Δ with seed ``HELD_OUT_TRIAL_SEED + k`` (development trials start at 10 000)."""
 
 
 def _generator(*entropy: int) -> np.random.Generator:
@@ -81,6 +95,11 @@ def rollin_rng(seed: int, iteration: int, rollin: int | None = None) -> np.rando
     roll-in (``rollin`` given) has its own."""
     words = (seed, iteration, ROLLIN_SALT) if rollin is None else (seed, iteration, ROLLIN_SALT, rollin)
     return _generator(*words)
+
+
+def augment_rng(seed: int, iteration: int) -> np.random.Generator:
+    """The noise of π_i's noisy copies of its training pairs (``pistam.algorithm.augment``)."""
+    return _generator(seed, iteration, AUGMENT_SALT)
 
 
 def lateral_rng(start: int) -> np.random.Generator:

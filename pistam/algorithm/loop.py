@@ -32,6 +32,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from pistam.algorithm.aggregation import aggregate, check_dataset, deduplicate, pairs_to_frame
+from pistam.algorithm.augment import augmented
 from pistam.algorithm.datasets import config_dataset
 from pistam.algorithm.evaluate import evaluate, greedy
 from pistam.algorithm.events import Observer
@@ -62,7 +63,7 @@ from pistam.models.boosting import compiled
 from pistam.models.policy import make_policy
 from pistam.models.sta import Theta, fit_theta
 from pistam.parallel import check_dask, check_workers, engine
-from pistam.seeds import policy_seed, theta_seed
+from pistam.seeds import augment_rng, policy_seed, theta_seed
 from pistam.uct.search import SearchResult
 
 __all__ = [  # the names Algorithm 1's callers use, wherever they live
@@ -143,7 +144,11 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
         rows = rows & ~wide
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
-    policy_x, policy_y = _with_mirror(x[rows], y[rows], config.mirror in ("policy", "both"))
+    policy_x, policy_y = x[rows], y[rows]
+    if config.augment_noise or config.augment_latency:  # pistam.algorithm.augment; searched pairs alone for latency
+        policy_x, policy_y = augmented(dataset, rows, list(FEATURE_NAMES), searched=uct, latency=config.augment_latency,
+                                       noise=config.augment_noise, rng=augment_rng(config.seed, iteration))  # fmt: skip
+    policy_x, policy_y = _with_mirror(policy_x, policy_y, config.mirror in ("policy", "both"))
     theta_x, theta_y = _with_mirror(x[theta_rows], y[theta_rows], config.mirror in ("theta", "both"))
     policy = make_policy(
         config.policy,

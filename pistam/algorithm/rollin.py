@@ -4,7 +4,9 @@
 T steps each start from their own s_0 ~ Δ (``rollin_reset``; the first from the seed Algorithm 1's single
 roll-in has always used) and t counts on across them. With ``rollin_expert`` β > 0 each step from s_{t-1}
 takes the search's a*_1 at s_{t-1} with probability β (``guided_rollin``; DAgger's mixture policy
-π̃ = β π* + (1 − β) π̂), so that roll-in searches as it goes. Every draw comes from ``pistam.seeds``.
+π̃ = β π* + (1 − β) π̂), so that roll-in searches as it goes; ``Config.rollin_noise`` and ``rollin_world``
+perturb such a roll-in (``rollin_perturbation``). Every draw comes from ``pistam.seeds`` and, for a perturbed
+roll-in, from ``PerturbedEnv``'s generators seeded by each episode's Δ seed.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from pistam.algorithm.searches import SearchTask, search_env, search_state
 from pistam.config import Config
 from pistam.env import HandoverEnv
+from pistam.env.perturbations import FACTORS, GROUPS, Perturbation, PerturbedEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.models.boosting import compiled
 from pistam.seeds import lateral_rng, rollin_rng, start_seed
@@ -110,8 +113,9 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     π̃ = β π* + (1 − β) π̂). Its own Generator, so the roll-ins run in any order on any worker.
     Returns ``(t, snapshot, s_t, action, reward, search result)`` per step."""
     config, i, policy = task.config, task.iteration, task.policy
-    env = search_env(config)
-    sim = HandoverSimulator(env)
+    perturbation = rollin_perturbation(config)
+    env = PerturbedEnv(config.make_env(), perturbation) if perturbation.active else search_env(config)
+    sim = HandoverSimulator(env.unwrapped)  # the searches see the true state of this roll-in's world
     rng = rollin_rng(config.seed, i, k)
     obs = rollin_reset(env, config, start_seed(config.seed, i, k), k)
     steps, result = [], None
@@ -122,10 +126,27 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
         obs, reward, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             obs = rollin_reset(env, config, int(rng.integers(1 << 31)), k)
-        snapshot = env.get_state()
+        snapshot = env.unwrapped.get_state()
         result = search_state(
             sim, config, task.algorithm, task.theta, iteration=i, t=t, policy=policy, record_trace=task.record_trace
         )
-        env.set_state(snapshot)
+        env.unwrapped.set_state(snapshot)
         steps.append((t, snapshot, obs, action, reward, result))
+    if perturbation.active:
+        env.close()
     return steps
+
+
+SENSING = (*GROUPS["sensing"], "action_repeat")
+"""The factors ``Config.rollin_noise`` = "realistic" turns on in the roll-ins: what π̃ sees, and late commands."""
+WORLD = tuple(f for f in FACTORS if f not in SENSING)
+"""The factors ``Config.rollin_world`` = "randomised" draws per roll-in episode: dynamics, partner, start."""
+
+
+def rollin_perturbation(config: Config) -> Perturbation:
+    """The perturbation of a guided roll-in's world and of π̃'s view of it: the realistic level (``LEVELS``) of
+    ``SENSING`` with ``config.rollin_noise`` and of ``WORLD`` with ``config.rollin_world``; none by default."""
+    factors = (SENSING if config.rollin_noise == "realistic" else ()) + (
+        WORLD if config.rollin_world == "randomised" else ()
+    )
+    return Perturbation.at("realistic", factors) if factors else Perturbation()

@@ -1,0 +1,68 @@
+"""Which training closes the reality gap? π-STAM trained with each lever of issue 31, on development seeds.
+
+Each variant is ``Config()`` with one setting changed (or all of them): DART-style noise in the roll-ins
+(``rollin_noise``), randomised worlds per roll-in (``rollin_world``), noisy copies of π's pairs
+(``augment_noise``) and latency pairs (``augment_latency``). Every variant trains π-STAM on the development
+training seeds and runs its π_N from the development trial seeds (``Config.trial_seed`` + k) clean, under each
+factor alone at its realistic level and under all of them together (``pistam.experiments.heldout``). The held-out
+seeds are not touched here: the default is chosen on these numbers, and reported on those.
+
+    python studies/reality_gap_training.py [--seeds 0,1] [--trials 20] [--variants default,augment_noise] [--save]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import pandas as pd
+from _table import save  # the same folder
+
+from pistam.config import Config
+from pistam.experiments.heldout import conditions_table, heldout
+
+TITLE = "Which training closes the reality gap?"
+QUESTION = ("Which of DART-style roll-in noise, randomised worlds and augmented training pairs keeps π-STAM's π_3 "
+            "at ≥ 0.9× its clean reward with ≥ 70 % handovers at each realistic perturbation?")  # fmt: skip
+CONCLUSION = "See the table: each variant's clean reward and every realistic condition, on development seeds."
+VARIANTS = {
+    "default": {},
+    "augment_noise": {"augment_noise": 2},
+    "augment_latency": {"augment_latency": 1},
+    "rollin_noise": {"rollin_noise": "realistic"},
+    "rollin_world": {"rollin_world": "randomised"},
+    "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
+}
+"""Each variant's changes to ``Config()``."""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0,1", help="development training seeds")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", help="also write each variant's tables under OUT/<variant>")
+    parser.add_argument("--save", action="store_true", help="write data/studies/reality_gap_training.*")
+    args = parser.parse_args()
+    seeds = tuple(int(s) for s in args.seeds.split(","))
+    frames = []
+    for name in args.variants.split(","):
+        config = Config(**VARIANTS[name])
+        start = time.perf_counter()
+        table, _ = heldout(config, seeds, algorithms=("pistam",), trials=args.trials,
+                                    trial_seed=config.trial_seed, workers=args.workers,
+                                    out_dir=None if args.out is None else f"{args.out}/{name}")  # fmt: skip
+        rows = conditions_table(table).drop(columns=["algorithm"])
+        rows.insert(0, "variant", name)
+        frames.append(rows)
+        print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
+        print(rows.to_string(index=False), flush=True)
+    out = pd.concat(frames, ignore_index=True)
+    if args.save:
+        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION,
+             seeds=f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
