@@ -99,7 +99,7 @@ def _add_run_commands(sub) -> None:
 
 
 def _add_other_commands(sub) -> None:
-    """The parsers of evaluate, sweep, report, screenshot and demo."""
+    """The parsers of evaluate, sweep, heldout, report, screenshot and demo."""
     from pistam.config import PRESETS
 
     ev = sub.add_parser("evaluate", help="the reference ladder and every saved π_i of a run; writes ladder.parquet")
@@ -134,6 +134,22 @@ def _add_other_commands(sub) -> None:
     sw.add_argument("--workers", type=int, help="processes, one run each (default: all cores)")
     sw.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
     sw.set_defaults(func=commands.cmd_sweep)
+    ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
+                        "perturbations; IQMs with bootstrap intervals")  # fmt: skip
+    ho.add_argument("--preset", choices=PRESETS, help=PRESET_HELP + " (default: default)")
+    ho.add_argument("--quick", action="store_true", help="the preset shrunk, 2 trials (seconds per run)")
+    ho.add_argument("--config", help="a config JSON file (see pistam/config.py) instead of a preset")
+    ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
+    ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
+                    "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip
+    ho.add_argument("--algorithms", default="pistam,baseline", help="comma-separated (default pistam,baseline)")
+    ho.add_argument("--factors", help="comma-separated perturbation factors (default: all; '' for clean only)")
+    ho.add_argument("--levels", default="realistic", help="comma-separated of realistic,harsh (default realistic)")
+    ho.add_argument("--trials", type=int, help="trials per seed and condition (default 20)")
+    ho.add_argument("--out", help="folder for the tables and heldout.md (default data/runs/heldout)")
+    ho.add_argument("--workers", type=int, help="processes, one (seed, algorithm) each (default: all cores)")
+    ho.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
+    ho.set_defaults(func=commands.cmd_heldout)
     rep = sub.add_parser("report", help="print a reproduce run's results as the README's markdown tables")
     rep.add_argument("run", help="a run folder written by pistam reproduce")
     rep.set_defaults(func=commands.cmd_report)

@@ -228,13 +228,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     workers, dask = engine_from_args(args)
     config = base_config(args)
-    if args.seeds is None:
-        seeds = [0, 1] if args.quick else [0, 1, 2]
-    else:
-        words = args.seeds.split(",")
-        if not all(w.strip().isdigit() for w in words):
-            raise ValueError(f"--seeds must be comma-separated whole numbers ≥ 0, e.g. 0,1,2; got {args.seeds!r}")
-        seeds = [int(w) for w in words]
+    seeds = ([0, 1] if args.quick else [0, 1, 2]) if args.seeds is None else parse_seeds(args.seeds)
     name = "sweep" if args.preset in (None, "default") else f"sweep-{args.preset}"
     out = Path(args.out) if args.out else Path("data") / "runs" / (f"{name}-quick" if args.quick else name)
     started = time.perf_counter()
@@ -243,6 +237,45 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(summary(table).to_string(index=False, float_format="%.3f"))
     print(f"table: {out / 'sweep.parquet'}")
     print(f"figure: {out / 'sweep.png'}")
+    print(f"done in {time.perf_counter() - started:.0f} s")
+    return 0
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``--seeds``: comma-separated whole numbers ≥ 0."""
+    words = text.split(",")
+    if not all(w.strip().isdigit() for w in words):
+        raise ValueError(f"--seeds must be comma-separated whole numbers ≥ 0, e.g. 0,1,2; got {text!r}")
+    return [int(w) for w in words]
+
+
+def cmd_heldout(args: argparse.Namespace) -> int:
+    from pistam.env.perturbations import FACTORS
+    from pistam.experiments.heldout import TRIALS, heldout, report
+    from pistam.seeds import DEVELOPMENT_SEEDS, HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
+
+    workers, dask = engine_from_args(args)
+    config = base_config(args)
+    default_seeds = DEVELOPMENT_SEEDS[:2] if args.development else HELD_OUT_SEEDS
+    seeds = parse_seeds(args.seeds) if args.seeds else list(default_seeds)
+    name = "heldout-development" if args.development else "heldout"
+    name = name if args.preset in (None, "default") else f"{name}-{args.preset}"
+    out = Path(args.out) if args.out else Path("data") / "runs" / (f"{name}-quick" if args.quick else name)
+    started = time.perf_counter()
+    table, iterations = heldout(
+        config,
+        seeds,
+        algorithms=tuple(args.algorithms.split(",")),
+        factors=tuple(f for f in args.factors.split(",") if f) if args.factors is not None else FACTORS,
+        levels=tuple(args.levels.split(",")),
+        trials=args.trials or (2 if args.quick else TRIALS),
+        trial_seed=config.trial_seed if args.development else HELD_OUT_TRIAL_SEED,
+        workers=workers,
+        dask=dask,
+        out_dir=out,
+    )
+    print(report(table, iterations))
+    print(f"tables: {out / 'heldout.parquet'}, {out / 'heldout_iterations.parquet'}; report: {out / 'heldout.md'}")
     print(f"done in {time.perf_counter() - started:.0f} s")
     return 0
 
