@@ -4,12 +4,17 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint docs
+.PHONY: reproduce test lint docs heldout
 reproduce: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce --overwrite
 
 test: $(STAMP)
 	MUJOCO_GL=egl PISTAM_FAST=1 $(VENV)/bin/python -m pytest -q
+
+# The headline on the held-out seeds (pistam.seeds.HELD_OUT_SEEDS), clean and under the realistic perturbations;
+# its tables and report go to data/heldout/, which the README's held-out block is written from.
+heldout: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

@@ -8,6 +8,9 @@ files is left as it is):
 - ``report``: the results of ``make reproduce`` as ``pistam report RUN`` prints them, under one line that
   names the command, the run folder, the commit of the code that made it, the package version and the
   config hash (from the run's ``run.json``). Written into README.md and docs/results.md.
+- ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
+  ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
+  the clean table and the targets in README.md, every condition as well in docs/results.md.
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -31,6 +34,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 RUN = Path("data/runs/reproduce")
+HELDOUT = ROOT / "data" / "heldout"
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"
 DEVIATIONS = ROOT / "docs" / "deviations.md"
@@ -90,6 +94,23 @@ def report_block(run: Path, commit: str, shown: str | None = None) -> str:
     return source + "\n\n" + results_markdown(run)
 
 
+def heldout_block(folder: Path, commit: str, *, conditions: bool) -> str:
+    """The ``heldout`` block: where the numbers come from, then the report of ``folder``'s tables."""
+    import pandas as pd
+
+    from pistam.experiments.heldout import report
+
+    source = json.loads((folder / "heldout.json").read_text())
+    shown = folder.relative_to(ROOT).as_posix() if folder.is_relative_to(ROOT) else folder.as_posix()
+    line = (
+        f"Generated from the tables in `{shown}/`, written by `make heldout` (`pistam heldout --out {shown}`) at "
+        f"commit `{commit}` (config hash `{source['config_hash']}`); put here by `python docs/gen_readme_report.py`."
+    )
+    table = pd.read_parquet(folder / "heldout.parquet")
+    iterations = pd.read_parquet(folder / "heldout_iterations.parquet")
+    return line + "\n\n" + report(table, iterations, conditions=conditions)
+
+
 def deviations_block(relative_to: str) -> str:
     """The ``deviations`` table from ``pistam.config.deviations()``; study links relative to ``relative_to``, the
     folder of the file it goes into, as a path from the repository root ("" for the root, "docs" for docs/)."""
@@ -107,14 +128,19 @@ def deviations_block(relative_to: str) -> str:
     return "\n".join(lines)
 
 
-def render(run: Path | None, commit: str | None) -> dict[Path, str]:
+def render(run: Path | None, commit: str | None, heldout_commit: str | None = None) -> dict[Path, str]:
     """The files as they should read: each existing file with its blocks regenerated.
 
     Without ``run`` (or when its folder is absent) the report blocks are left as they are; without ``commit`` the
     report block keeps the commit it names (so the same run gives the same block).
     """
     wanted = {}
-    for path, names in ((README, ("report", "deviations")), (RESULTS, ("report",)), (DEVIATIONS, ("deviations",))):
+    files = (
+        (README, ("report", "heldout", "deviations")),
+        (RESULTS, ("report", "heldout")),
+        (DEVIATIONS, ("deviations",)),
+    )
+    for path, names in files:
         if not path.exists():
             continue
         text = path.read_text()
@@ -127,6 +153,11 @@ def render(run: Path | None, commit: str | None) -> dict[Path, str]:
                 rev = commit or recorded_commit(block(text, "report")) or head_commit()
                 shown = run.relative_to(ROOT).as_posix() if run.is_relative_to(ROOT) else run.as_posix()
                 text = replace_block(text, name, report_block(run, rev, shown))
+            elif name == "heldout":
+                if not (HELDOUT / "heldout.json").exists():
+                    continue
+                rev = heldout_commit or recorded_commit(block(text, "heldout")) or head_commit()
+                text = replace_block(text, name, heldout_block(HELDOUT, rev, conditions=path == RESULTS))
             else:
                 folder = path.parent.relative_to(ROOT).as_posix()
                 text = replace_block(text, name, deviations_block("" if folder == "." else folder))
@@ -138,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, default=ROOT / RUN, help="the reproduce run folder (data/runs/reproduce)")
     parser.add_argument("--commit", help="the commit that made the run (default: git's HEAD)")
+    parser.add_argument("--heldout-commit", help="the commit that wrote data/heldout/ (default: the block's)")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a block is out of date")
     args = parser.parse_args(argv)
     run = args.run.resolve()
@@ -145,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{run}: no run.json (run `make reproduce` first); the report blocks are left as they are")
     commit = args.commit or (None if args.check else head_commit())
     stale = []
-    for path, text in render(run, commit).items():
+    for path, text in render(run, commit, args.heldout_commit).items():
         if path.read_text() != text:
             stale.append(path)
             if not args.check:

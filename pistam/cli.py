@@ -134,22 +134,7 @@ def _add_other_commands(sub) -> None:
     sw.add_argument("--workers", type=int, help="processes, one run each (default: all cores)")
     sw.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
     sw.set_defaults(func=commands.cmd_sweep)
-    ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
-                        "perturbations; IQMs with bootstrap intervals")  # fmt: skip
-    ho.add_argument("--preset", choices=PRESETS, help=PRESET_HELP + " (default: default)")
-    ho.add_argument("--quick", action="store_true", help="the preset shrunk, 2 trials (seconds per run)")
-    ho.add_argument("--config", help="a config JSON file (see pistam/config.py) instead of a preset")
-    ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
-    ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
-                    "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip
-    ho.add_argument("--algorithms", default="pistam,baseline", help="comma-separated (default pistam,baseline)")
-    ho.add_argument("--factors", help="comma-separated perturbation factors (default: all; '' for clean only)")
-    ho.add_argument("--levels", default="realistic", help="comma-separated of realistic,harsh (default realistic)")
-    ho.add_argument("--trials", type=int, help="trials per seed and condition (default 20)")
-    ho.add_argument("--out", help="folder for the tables and heldout.md (default data/runs/heldout)")
-    ho.add_argument("--workers", type=int, help="processes, one (seed, algorithm) each (default: all cores)")
-    ho.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
-    ho.set_defaults(func=commands.cmd_heldout)
+    _add_heldout(sub, PRESETS)
     rep = sub.add_parser("report", help="print a reproduce run's results as the README's markdown tables")
     rep.add_argument("run", help="a run folder written by pistam reproduce")
     rep.set_defaults(func=commands.cmd_report)
@@ -163,6 +148,26 @@ def _add_other_commands(sub) -> None:
     demo = sub.add_parser("demo", help="run one scripted handover episode and print its outcome")
     demo.add_argument("--seed", type=int, default=0)
     demo.set_defaults(func=commands.cmd_demo)
+
+
+def _add_heldout(sub, presets) -> None:
+    """The parser of heldout."""
+    ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
+                        "perturbations; IQMs with bootstrap intervals")  # fmt: skip
+    ho.add_argument("--preset", choices=presets, help=PRESET_HELP + " (default: default)")
+    ho.add_argument("--quick", action="store_true", help="the preset shrunk, 2 trials (seconds per run)")
+    ho.add_argument("--config", help="a config JSON file (see pistam/config.py) instead of a preset")
+    ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
+    ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
+                    "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip
+    ho.add_argument("--algorithms", default="pistam,baseline", help="comma-separated (default pistam,baseline)")
+    ho.add_argument("--factors", help="comma-separated perturbation factors (default: all; '' for clean only)")
+    ho.add_argument("--levels", default="realistic", help="comma-separated of realistic,harsh (default realistic)")
+    ho.add_argument("--trials", type=int, help="trials per seed and condition (default 20)")
+    ho.add_argument("--out", help="folder for the tables and heldout.md (default data/runs/heldout)")
+    ho.add_argument("--workers", type=int, help="processes, one (seed, algorithm) each (default: all cores)")
+    ho.add_argument("--dask", metavar="ADDRESS", help=DASK_HELP)
+    ho.set_defaults(func=commands.cmd_heldout)
 
 
 USER_ERROR, INTERNAL_ERROR = 2, 3

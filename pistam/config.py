@@ -167,20 +167,20 @@ class Config:
     step through the realistic sensing factors of ``pistam.env.perturbations.LEVELS`` (noise, missed frames, one
     step of latency) and a step may repeat the previous action, so the roll-ins reach the states a learner with a
     real robot's sensors reaches; each search starts from the true state. Needs ``rollin_expert`` > 0.
-    Paper: "none". Study: docs/studies/reality-gap-training.md."""
+    Paper: "none". Study: docs/studies/reality_gap_training.md."""
     rollin_world: str = "nominal"
     """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is) or
     "randomised": masses, actuators, friction, the partner and the start drawn at their realistic levels of
     ``pistam.env.perturbations.LEVELS`` (domain randomisation, Tobin et al. 2017); a search keeps its roll-in's
-    world throughout. Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality-gap-training.md."""
+    world throughout. Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality_gap_training.md."""
     augment_noise: int = 0
     """Copies of each of π's training pairs with the realistic Gaussian sensor noise of
     ``pistam.env.perturbations.LEVELS`` added to its features (``pistam.algorithm.augment``); θ is left as is.
-    Paper: 0. Study: docs/studies/reality-gap-training.md."""
+    Paper: 0. Study: docs/studies/reality_gap_training.md."""
     augment_latency: int = 0
     """k > 0 also trains π on the pairs (s_h, a*_{h+k}) along each search's best path: the state k steps late
     and the action the true state needs (``pistam.algorithm.augment``). Paper: 0.
-    Study: docs/studies/reality-gap-training.md."""
+    Study: docs/studies/reality_gap_training.md."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms. Paper: 10."""
     trial_steps: int = 60

@@ -10,13 +10,15 @@ longest first, so the table is the same for any number of workers.
     table, iterations = heldout(Config(), workers=2, out_dir="data/runs/heldout")
 
 writes ``heldout.parquet`` (``COLUMNS``: one row per seed, algorithm, condition and trial),
-``heldout_iterations.parquet`` (``ITERATION_COLUMNS``) and ``heldout.md`` (``report``: interquartile means with
+``heldout_iterations.parquet`` (``ITERATION_COLUMNS``), ``heldout.json`` (the config's hash, the seeds, trials
+and conditions) and ``heldout.md`` (``report``: interquartile means with
 95 % stratified-bootstrap intervals over seeds × trials, the probability that π-STAM's reward is at least the
 baseline's, and each target of the reality gap).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -30,6 +32,7 @@ from pistam.config import ALGORITHMS, Config
 from pistam.env.perturbations import FACTORS, PerturbedEnv
 from pistam.evaluation.reality_gap import conditions
 from pistam.evaluation.statistics import probability_of_improvement_ci, stratified_bootstrap_ci
+from pistam.experiments.runfolder import config_hash
 from pistam.parallel import engine
 from pistam.seeds import HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
 
@@ -109,6 +112,9 @@ def heldout(
         artifacts.write_parquet(table, out / "heldout.parquet")
         artifacts.write_parquet(iterations, out / "heldout_iterations.parquet")
         artifacts.write_text(report(table, iterations), out / "heldout.md")
+        source = dict(config_hash=config_hash(config), seeds=list(seeds), trial_seed=trial_seed, trials=trials,
+                      algorithms=list(algorithms), factors=list(factors), levels=list(levels))  # fmt: skip
+        artifacts.write_text(json.dumps(source, indent=1) + "\n", out / "heldout.json")
     return table, iterations
 
 
@@ -159,8 +165,20 @@ def headline(table: pd.DataFrame, iterations: pd.DataFrame, *, rng: np.random.Ge
     return out
 
 
-def report(table: pd.DataFrame, iterations: pd.DataFrame) -> str:
-    """The held-out results as markdown: the clean headline, then every condition per algorithm."""
+def misses(table: pd.DataFrame, algorithm: str = "pistam") -> str:
+    """One line: how many of ``algorithm``'s perturbed conditions meet the targets, and each miss with its numbers."""
+    rows = conditions_table(table)
+    rows = rows[(rows["algorithm"] == algorithm) & (rows["factor"] != "clean")]
+    missed = rows[~rows["target_met"]]
+    named = "; ".join(f"{r.factor} {r.of_clean:.2f}× and {r.handovers:.0%}" for r in missed.itertuples())
+    met = f"{len(rows) - len(missed)} of {len(rows)} perturbed conditions"
+    tail = f"; missed: {named}." if named else "."
+    return f"{algorithm} meets ≥ {KEEP}× its clean reward with ≥ {HANDOVERS:.0%} handovers in {met}{tail}"
+
+
+def report(table: pd.DataFrame, iterations: pd.DataFrame, *, conditions: bool = True) -> str:
+    """The held-out results as markdown: the clean headline and the targets, then (``conditions``) every condition
+    per algorithm."""
     head = headline(table, iterations)
     n, seeds = head["iteration"], ", ".join(str(s) for s in head["seeds"])
     trials = int(table.groupby(["algorithm", "seed", "factor", "level"]).size().max())
@@ -177,6 +195,10 @@ def report(table: pd.DataFrame, iterations: pd.DataFrame) -> str:
                   f"{head['expansion_ratio']:.2f}× the baseline's states at iteration {n}. Clean targets "
                   f"(≥ {CLEAN_REWARD}, ≥ {CLEAN_HANDOVERS:.0%}, ≤ {EXPANSIONS}×): "
                   f"{'met' if head['clean_target_met'] else 'missed'}."]  # fmt: skip
+    if (table["factor"] != "clean").any():
+        lines += ["", misses(table)]
+    if not conditions:
+        return "\n".join(lines) + "\n"
     rows = conditions_table(table)
     lines += ["", f"| algorithm | condition | level | reward IQM [95 % CI] | mean | × clean | handovers | "
               f"≥ {KEEP}× and ≥ {HANDOVERS:.0%} |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
