@@ -114,6 +114,16 @@ def test_the_results_blocks_are_what_the_generator_writes_from_the_reproduce_run
         assert gen.block(text, "report") == gen.report_block(RUN, commit, "data/runs/reproduce"), path.name
 
 
+@pytest.mark.skipif(not (gen.HELDOUT / "heldout.json").exists(), reason="no make heldout tables in data/heldout")
+def test_the_heldout_blocks_are_what_the_generator_writes_from_data_heldout():
+    for path, conditions in ((README, False), (ROOT / "docs" / "results.md", True)):
+        text = path.read_text()
+        commit = gen.recorded_commit(gen.block(text, "heldout"))
+        assert commit, f"{path.name}: the heldout block names no commit"
+        assert gen.block(text, "heldout") == gen.heldout_block(gen.HELDOUT, commit, conditions=conditions), path.name
+    assert "| pistam | all | realistic |" in gen.block((ROOT / "docs" / "results.md").read_text(), "heldout")
+
+
 def test_the_results_blocks_of_the_readme_and_the_site_are_the_same():
     blocks = [gen.block(p.read_text(), "report") for p in (README, ROOT / "docs" / "results.md")]
     assert blocks[0] == blocks[1]
