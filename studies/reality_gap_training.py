@@ -24,7 +24,14 @@ from pistam.experiments.heldout import conditions_table, heldout
 TITLE = "Which training closes the reality gap?"
 QUESTION = ("Which of DART-style roll-in noise, randomised worlds and augmented training pairs keeps π-STAM's π_3 "
             "at ≥ 0.9× its clean reward with ≥ 70 % handovers at each realistic perturbation?")  # fmt: skip
-CONCLUSION = "See the table: each variant's clean reward and every realistic condition, on development seeds."
+CONCLUSION = (
+    "No lever alone, nor the four together, meets the targets on the development seeds, so the defaults keep t"
+    "he paper's values. DART-style roll-in noise makes π robust to the sensing noises, late commands and most "
+    "start factors, but lowers its clean reward; randomised worlds make it robust to the ball's height but col"
+    "lapse its clean handovers; noisy and latency-shifted copies of π's pairs lower both. One step of latency,"
+    " the ball held higher or lower, and all realistic factors together stay missed by every variant."
+)
+CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
     "default": {},
     "augment_noise": {"augment_noise": 2},
@@ -60,7 +67,7 @@ def main() -> None:
         print(rows.to_string(index=False), flush=True)
     out = pd.concat(frames, ignore_index=True)
     if args.save:
-        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION,
+        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
              seeds=f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on")  # fmt: skip
 
 
