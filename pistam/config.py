@@ -33,7 +33,7 @@ AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
 ROLLIN_NOISES = ("none", "realistic")
-ROLLIN_WORLDS = ("nominal", "randomised")
+ROLLIN_WORLDS = ("nominal", "randomised", "partner")
 PRESETS = ("default", "paper")
 """The named configurations (``Config.preset``): the default run and the paper-literal one."""
 QUICK = dict(
@@ -169,10 +169,11 @@ class Config:
     real robot's sensors reaches; each search starts from the true state. Needs ``rollin_expert`` > 0.
     Paper: "none". Study: docs/studies/reality_gap_training.md."""
     rollin_world: str = "nominal"
-    """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is) or
-    "randomised": masses, actuators, friction, the partner and the start drawn at their realistic levels of
-    ``pistam.env.perturbations.LEVELS`` (domain randomisation, Tobin et al. 2017); a search keeps its roll-in's
-    world throughout. Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality_gap_training.md."""
+    """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is),
+    "randomised" (masses, actuators, friction, the partner and the start drawn at their realistic levels of
+    ``pistam.env.perturbations.LEVELS``: domain randomisation, Tobin et al. 2017) or "partner" (the partner's
+    factors alone: the ball's height, inattention, drift); a search keeps its roll-in's world throughout.
+    Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality_gap_training.md."""
     augment_noise: int = 0
     """Copies of each of π's training pairs with the realistic Gaussian sensor noise of
     ``pistam.env.perturbations.LEVELS`` added to its features (``pistam.algorithm.augment``); θ is left as is.

@@ -38,6 +38,7 @@ VARIANTS = {
     "augment_latency": {"augment_latency": 1},
     "rollin_noise": {"rollin_noise": "realistic"},
     "rollin_world": {"rollin_world": "randomised"},
+    "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
 }
 """Each variant's changes to ``Config()``."""

@@ -51,6 +51,8 @@ def test_the_levers_split_the_factors_and_are_off_by_default():
     assert noisy.latency == LEVELS["latency"].realistic
     both = rollin_perturbation(Config(rollin_noise="realistic", rollin_world="randomised"))
     assert both.active == FACTORS
+    partner = rollin_perturbation(Config(rollin_world="partner"))
+    assert partner.active == ("ball_height", "inattention", "drift")
 
 
 def test_a_nominal_rollin_shows_pi_the_state_its_search_starts_from(nominal):

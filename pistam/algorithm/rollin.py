@@ -140,13 +140,14 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
 SENSING = (*GROUPS["sensing"], "action_repeat")
 """The factors ``Config.rollin_noise`` = "realistic" turns on in the roll-ins: what π̃ sees, and late commands."""
 WORLD = tuple(f for f in FACTORS if f not in SENSING)
-"""The factors ``Config.rollin_world`` = "randomised" draws per roll-in episode: dynamics, partner, start."""
+"""The factors ``Config.rollin_world`` = "randomised" draws per roll-in episode: dynamics, partner, start
+("partner": ``GROUPS["partner"]`` alone)."""
 
 
 def rollin_perturbation(config: Config) -> Perturbation:
     """The perturbation of a guided roll-in's world and of π̃'s view of it: the realistic level (``LEVELS``) of
-    ``SENSING`` with ``config.rollin_noise`` and of ``WORLD`` with ``config.rollin_world``; none by default."""
-    factors = (SENSING if config.rollin_noise == "realistic" else ()) + (
-        WORLD if config.rollin_world == "randomised" else ()
-    )
+    ``SENSING`` with ``config.rollin_noise`` and of ``WORLD`` (or the partner's factors) with ``config.rollin_world``;
+    none by default."""
+    world = {"nominal": (), "randomised": WORLD, "partner": GROUPS["partner"]}[config.rollin_world]
+    factors = (SENSING if config.rollin_noise == "realistic" else ()) + world
     return Perturbation.at("realistic", factors) if factors else Perturbation()
