@@ -106,10 +106,12 @@ def save(
     conclusion: str,
     seeds: str,
     caption: str = "",
+    table: str = "main",
     data: Path = DATA,
 ) -> Path:
-    """A study script's measurement on the current code: its ``main`` table and metadata, keeping the study's other
-    tables (those transcribed from earlier notes). The command is the script's own command line."""
+    """A study script's measurement on the current code: its ``table`` (default ``main``) and metadata, keeping the
+    study's other tables (those transcribed from earlier notes, or measured by another command). The command is
+    the script's own command line."""
     code = code_version()
     frame = frame.assign(code_version=code[0])
     path = data / f"{study}.json"
@@ -120,7 +122,7 @@ def save(
     today = datetime.date.today().isoformat()
     meta = write_table(
         meta,
-        "main",
+        table,
         frame,
         caption=caption,
         command=command,
@@ -131,5 +133,5 @@ def save(
         data=data,
     )
     write_meta(meta, data)
-    print(f"table: {data / table_file(study, 'main')}", file=sys.stderr)
+    print(f"table: {data / table_file(study, table)}", file=sys.stderr)
     return path

@@ -8,6 +8,7 @@ factor alone at its realistic level and under all of them together (``pistam.exp
 seeds are not touched here: the default is chosen on these numbers, and reported on those.
 
     python studies/reality_gap_training.py [--seeds 0,1] [--trials 20] [--variants default,augment_noise] [--save]
+        [--table NAME]   # a table beside the main one (variants added later)
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="also write each variant's tables under OUT/<variant>")
     parser.add_argument("--save", action="store_true", help="write data/studies/reality_gap_training.*")
+    parser.add_argument("--table", default="main", help="the name of the table --save writes (default main)")
     args = parser.parse_args()
     seeds = tuple(int(s) for s in args.seeds.split(","))
     frames = []
@@ -68,7 +70,7 @@ def main() -> None:
         print(rows.to_string(index=False), flush=True)
     out = pd.concat(frames, ignore_index=True)
     if args.save:
-        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
+        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION, table=args.table,
              seeds=f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on")  # fmt: skip
 
 
