@@ -70,8 +70,9 @@ def main() -> None:
         print(rows.to_string(index=False), flush=True)
     out = pd.concat(frames, ignore_index=True)
     if args.save:
-        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION, table=args.table,
-             seeds=f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on")  # fmt: skip
+        seeds_text = f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on"
+        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
+             table=args.table, seeds=seeds_text)  # fmt: skip
 
 
 if __name__ == "__main__":
