@@ -108,7 +108,7 @@ def heldout_block(folder: Path, commit: str, *, conditions: bool) -> str:
     )
     table = pd.read_parquet(folder / "heldout.parquet")
     iterations = pd.read_parquet(folder / "heldout_iterations.parquet")
-    return line + "\n\n" + report(table, iterations, conditions=conditions)
+    return (line + "\n\n" + report(table, iterations, conditions=conditions)).rstrip("\n")
 
 
 def deviations_block(relative_to: str) -> str:

@@ -28,9 +28,10 @@ QUESTION = ("Which of DART-style roll-in noise, randomised worlds and augmented 
 CONCLUSION = (
     "No lever alone, nor the four together, meets the targets on the development seeds, so the defaults keep t"
     "he paper's values. DART-style roll-in noise makes π robust to the sensing noises, late commands and most "
-    "start factors, but lowers its clean reward; randomised worlds make it robust to the ball's height but col"
-    "lapse its clean handovers; noisy and latency-shifted copies of π's pairs lower both. One step of latency,"
-    " the ball held higher or lower, and all realistic factors together stay missed by every variant."
+    "start factors, but lowers its clean reward; randomised worlds, whole or the partner's alone, make it robu"
+    "st to the ball's height but collapse its clean handovers; noisy and latency-shifted copies of π's pairs l"
+    "ower both. One step of latency, the ball held higher or lower, and all realistic factors together stay mi"
+    "ssed by every variant."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {

@@ -34,7 +34,7 @@ from pistam.evaluation.reality_gap import conditions
 from pistam.evaluation.statistics import probability_of_improvement_ci, stratified_bootstrap_ci
 from pistam.experiments.runfolder import config_hash
 from pistam.parallel import engine
-from pistam.seeds import HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
+from pistam.seeds import DEVELOPMENT_SEEDS, HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
 
 TRIALS = 20
 """Held-out trials per seed, algorithm and condition."""
@@ -183,9 +183,12 @@ def report(table: pd.DataFrame, iterations: pd.DataFrame, *, conditions: bool = 
     n, seeds = head["iteration"], ", ".join(str(s) for s in head["seeds"])
     trials = int(table.groupby(["algorithm", "seed", "factor", "level"]).size().max())
     first = int(table["trial_seed"].min())
-    lines = [f"Training seeds {seeds}; {trials} trials each from Δ seeds {first} on. "
+    held = set(head["seeds"]) <= set(HELD_OUT_SEEDS) and first == HELD_OUT_TRIAL_SEED
+    kind = "held-out " if held else "development " if set(head["seeds"]) <= set(DEVELOPMENT_SEEDS) else ""
+    lines = [f"{(kind + 'training seeds').capitalize()} {seeds}; {trials} trials each from {kind}Δ seeds {first} on. "
              "IQM: interquartile mean of the trials' rewards, [95 % stratified-bootstrap interval, strata = seeds].",
-             "", f"| algorithm | π_{n} reward IQM [95 % CI] | mean | handovers | states expanded at iteration {n} |",
+             "", f"| algorithm | π_{n} reward IQM [95 % CI] | mean | handovers | states expanded at iteration {n}, "
+             "summed over the seeds |",
              "|---|---|---|---|---|"]  # fmt: skip
     for algorithm in dict.fromkeys(table["algorithm"]):
         a = head[algorithm]
