@@ -5,15 +5,17 @@ The defaults were chosen on the development seeds (``pistam.seeds.DEVELOPMENT_SE
 recordings, and runs its final π greedily for ``trials`` trials from the held-out trial seeds
 (``HELD_OUT_TRIAL_SEED`` + k) under every condition of ``pistam.evaluation.reality_gap.conditions``: clean, each
 factor alone at each chosen level, all factors at the realistic level together. One task per (seed, algorithm),
-longest first, so the table is the same for any number of workers.
+longest first; each depends only on its seed, so the tables are the same for any number of workers.
 
     table, iterations = heldout(Config(), workers=2, out_dir="data/runs/heldout")
 
 writes ``heldout.parquet`` (``COLUMNS``: one row per seed, algorithm, condition and trial),
 ``heldout_iterations.parquet`` (``ITERATION_COLUMNS``), ``heldout.json`` (the config's hash, the seeds, trials
-and conditions) and ``heldout.md`` (``report``: interquartile means with
-95 % stratified-bootstrap intervals over seeds × trials, the probability that π-STAM's reward is at least the
-baseline's, and each target of the reality gap).
+and conditions) and ``heldout.md`` (``report``: interquartile means with 95 % stratified-bootstrap intervals over
+seeds × trials, the probability that π-STAM's reward beats the baseline's, ties counting half, and each target of
+the reality gap). The iteration table's rewards are the loop's own evaluation after every iteration, on the
+config's trials (``Config.trial_seed``); only ``heldout.parquet`` holds held-out trials. The tables are written
+once every task is done: a killed command leaves nothing behind and starts over.
 """
 
 from __future__ import annotations
