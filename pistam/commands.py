@@ -87,12 +87,20 @@ def engine_from_args(args: argparse.Namespace) -> tuple[int | None, str | None]:
     return args.workers, args.dask
 
 
-def run_paths(args: argparse.Namespace, name: str) -> tuple[Path, Path]:
+def run_name(args: argparse.Namespace, name: str) -> str:
+    """A command's folder name: ``name``, then ``-<preset>`` for a preset other than the default, then ``-quick``."""
     name = name if args.preset in (None, "default") else f"{name}-{args.preset}"
-    name = name if not args.quick else f"{name}-quick"
-    out = Path(args.out) if args.out else Path("data") / "runs" / name
-    recordings = Path(args.recordings) if args.recordings else Path("recordings") / name
-    return out, recordings
+    return name if not args.quick else f"{name}-quick"
+
+
+def out_folder(args: argparse.Namespace, name: str) -> Path:
+    """``--out``, or ``data/runs/<run_name>``."""
+    return Path(args.out) if args.out else Path("data") / "runs" / run_name(args, name)
+
+
+def run_paths(args: argparse.Namespace, name: str) -> tuple[Path, Path]:
+    recordings = Path(args.recordings) if args.recordings else Path("recordings") / run_name(args, name)
+    return out_folder(args, name), recordings
 
 
 class StopOnSignal:
@@ -229,8 +237,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     workers, dask = engine_from_args(args)
     config = base_config(args)
     seeds = ([0, 1] if args.quick else [0, 1, 2]) if args.seeds is None else parse_seeds(args.seeds)
-    name = "sweep" if args.preset in (None, "default") else f"sweep-{args.preset}"
-    out = Path(args.out) if args.out else Path("data") / "runs" / (f"{name}-quick" if args.quick else name)
+    out = out_folder(args, "sweep")
     started = time.perf_counter()
     table = sweep(config, seeds, workers=workers, dask=dask, out_dir=out)
     print(f"final reward (π_{config.iterations}), handover rate and states expanded per setting, over seeds {seeds}:")
@@ -258,9 +265,7 @@ def cmd_heldout(args: argparse.Namespace) -> int:
     config = base_config(args)
     default_seeds = DEVELOPMENT_SEEDS[:2] if args.development else HELD_OUT_SEEDS
     seeds = parse_seeds(args.seeds) if args.seeds else list(default_seeds)
-    name = "heldout-development" if args.development else "heldout"
-    name = name if args.preset in (None, "default") else f"{name}-{args.preset}"
-    out = Path(args.out) if args.out else Path("data") / "runs" / (f"{name}-quick" if args.quick else name)
+    out = out_folder(args, "heldout-development" if args.development else "heldout")
     started = time.perf_counter()
     table, iterations = heldout(
         config,
