@@ -61,18 +61,32 @@ def conditions(
     return found
 
 
-def _trials(name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int) -> list:
-    """(reward, success, steps) of ``trials`` trials of one controller under one perturbation."""
+def perturbed_trials(config: Config, perturbation: Perturbation, act_for, trials: int, first_seed: int) -> list:
+    """(reward, success, steps) of ``trials`` trials under one perturbation, trial k from Δ seed ``first_seed`` + k
+    with the controller ``act_for(env, k)`` (``env`` the unwrapped ``HandoverEnv``)."""
     env = PerturbedEnv(config.make_env(), perturbation)
     try:
         rows = []
         for k in range(trials):
-            act = _controller(name, config, env.unwrapped, k, theta=None, policy_path=policy_path)
-            trial = run_trial(env, act, seed=config.trial_seed + k, steps=config.trial_steps)
+            trial = run_trial(env, act_for(env.unwrapped, k), seed=first_seed + k, steps=config.trial_steps)
             rows.append((trial.mean_reward, trial.success, trial.steps_taken))
         return rows
     finally:
         env.close()
+
+
+def condition_value(factor: str, perturbation: Perturbation) -> float:
+    """A condition's setting of its factor (NaN for clean and all)."""
+    return float(getattr(perturbation, factor)) if factor in FACTORS else float("nan")
+
+
+def _trials(name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int) -> list:
+    """(reward, success, steps) of ``trials`` trials of one controller under one perturbation."""
+
+    def act_for(env, k):
+        return _controller(name, config, env, k, theta=None, policy_path=policy_path)
+
+    return perturbed_trials(config, perturbation, act_for, trials, config.trial_seed)
 
 
 def controllers(run_dir: str | Path | None, references: tuple[str, ...] = REFERENCES) -> list[tuple]:
@@ -111,9 +125,9 @@ def reality_gap(
                                      for job, c in tasks])  # fmt: skip
     rows = []
     for (job, (factor, level, perturbation)), outcome in zip(tasks, results, strict=True):
-        value = getattr(perturbation, factor) if factor in FACTORS else float("nan")
+        value = condition_value(factor, perturbation)
         for k, (reward, success, steps) in enumerate(outcome):
-            rows.append((job[0], job[1], job[2], factor, level, float(value), k, config.trial_seed + k,
+            rows.append((job[0], job[1], job[2], factor, level, value, k, config.trial_seed + k,
                          float(reward), bool(success), int(steps)))  # fmt: skip
     return pd.DataFrame(rows, columns=list(COLUMNS))
 

@@ -28,11 +28,11 @@ import numpy as np
 import pandas as pd
 
 from pistam import artifacts
-from pistam.algorithm.evaluate import greedy, run_trial
+from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
 from pistam.config import ALGORITHMS, Config
-from pistam.env.perturbations import FACTORS, PerturbedEnv
-from pistam.evaluation.reality_gap import conditions
+from pistam.env.perturbations import FACTORS
+from pistam.evaluation.reality_gap import condition_value, conditions, perturbed_trials
 from pistam.evaluation.statistics import probability_of_improvement_ci, stratified_bootstrap_ci
 from pistam.experiments.runfolder import config_hash
 from pistam.parallel import engine
@@ -64,15 +64,11 @@ def _task(config: Config, algorithm: str, suite: list, trials: int, trial_seed: 
     ]  # fmt: skip
     act, rows = greedy(result.policy), []
     for factor, level, perturbation in suite:
-        value = getattr(perturbation, factor) if factor in FACTORS else float("nan")
-        env = PerturbedEnv(config.make_env(), perturbation)
-        try:
-            for k in range(trials):
-                trial = run_trial(env, act, seed=trial_seed + k, steps=config.trial_steps)
-                rows.append((config.seed, algorithm, factor, level, float(value), k, trial_seed + k,
-                             float(trial.mean_reward), bool(trial.success), int(trial.steps_taken)))  # fmt: skip
-        finally:
-            env.close()
+        value = condition_value(factor, perturbation)
+        outcome = perturbed_trials(config, perturbation, lambda env, k: act, trials, trial_seed)
+        for k, (reward, success, steps) in enumerate(outcome):
+            rows.append((config.seed, algorithm, factor, level, value, k, trial_seed + k, float(reward),
+                         bool(success), int(steps)))  # fmt: skip
     return iterations, rows
 
 
@@ -167,9 +163,9 @@ def headline(table: pd.DataFrame, iterations: pd.DataFrame, *, rng: np.random.Ge
     return out
 
 
-def misses(table: pd.DataFrame, algorithm: str = "pistam") -> str:
-    """One line: how many of ``algorithm``'s perturbed conditions meet the targets, and each miss with its numbers."""
-    rows = conditions_table(table)
+def misses(rows: pd.DataFrame, algorithm: str = "pistam") -> str:
+    """One line: how many of ``algorithm``'s perturbed conditions of ``rows`` (``conditions_table``) meet the
+    targets, and each miss with its numbers."""
     rows = rows[(rows["algorithm"] == algorithm) & (rows["factor"] != "clean")]
     missed = rows[~rows["target_met"]]
     named = "; ".join(f"{r.factor} {r.of_clean:.2f}× and {r.handovers:.0%}" for r in missed.itertuples())
@@ -200,11 +196,12 @@ def report(table: pd.DataFrame, iterations: pd.DataFrame, *, conditions: bool = 
                   f"{head['expansion_ratio']:.2f}× the baseline's states at iteration {n}. Clean targets "
                   f"(≥ {CLEAN_REWARD}, ≥ {CLEAN_HANDOVERS:.0%}, ≤ {EXPANSIONS}×): "
                   f"{'met' if head['clean_target_met'] else 'missed'}."]  # fmt: skip
-    if (table["factor"] != "clean").any():
-        lines += ["", misses(table)]
+    perturbed = (table["factor"] != "clean").any()
+    rows = conditions_table(table) if perturbed or conditions else None
+    if perturbed:
+        lines += ["", misses(rows)]
     if not conditions:
         return "\n".join(lines) + "\n"
-    rows = conditions_table(table)
     lines += ["", f"| algorithm | condition | level | reward IQM [95 % CI] | mean | × clean | handovers | "
               f"≥ {KEEP}× and ≥ {HANDOVERS:.0%} |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in rows.itertuples():
