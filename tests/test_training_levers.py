@@ -123,8 +123,8 @@ def test_latency_pairs_pair_each_state_with_the_action_k_steps_later_in_its_own_
     assert x[:, 0].tolist() == [0.0, 1.0] and y.tolist() == [11, 12]  # t = 6 has no h = 2: no pair with it
     x, y = latency_pairs(d, searched, 2, FEATURES)
     assert x[:, 0].tolist() == [0.0, 3.0] and y.tolist() == [12, 22]
-    every = np.ones(len(d), dtype=bool)
-    px, py = augmented(d, every, FEATURES, searched=searched, latency=1, noise=0, rng=np.random.default_rng(0))
+    x0, y0 = d.loc[:, FEATURES].to_numpy(), d["action"].to_numpy()
+    px, py = augmented(x0, y0, d, searched, FEATURES, latency=1, noise=0, rng=np.random.default_rng(0))
     assert len(px) == 6 + 2 and py.tolist() == [10, 11, 12, 20, 22, 7, 11, 12]  # D0's pair keeps no partner
 
 
@@ -146,8 +146,8 @@ def test_noisy_copies_add_the_realistic_noise_to_the_continuous_features_alone()
     assert FEATURE_INDEX["top_visible"] in untouched
     again = noisy_copies(x, 2, np.random.default_rng(3))
     assert np.array_equal(copies, again)
-    px, py = augmented(d, np.ones(6, bool), FEATURES, searched=np.ones(6, bool), latency=0, noise=3,
-                       rng=np.random.default_rng(0))  # fmt: skip
+    x0, y0 = d.loc[:, FEATURES].to_numpy(), d["action"].to_numpy()
+    px, py = augmented(x0, y0, d, np.ones(6, bool), FEATURES, latency=0, noise=3, rng=np.random.default_rng(0))
     assert len(px) == 24 and py.tolist() == d["action"].tolist() * 4
 
 

@@ -52,14 +52,12 @@ def noisy_copies(x: np.ndarray, copies: int, rng: np.random.Generator) -> np.nda
     return np.clip(out, -OBS_BOUND, OBS_BOUND)
 
 
-def augmented(dataset: pd.DataFrame, rows: np.ndarray, features: list[str], *, searched: np.ndarray, latency: int,
-              noise: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """π's pairs: ``dataset[rows]``, then the latency pairs of its ``searched`` rows (``latency`` > 0), then
-    ``noise`` noisy copies of all."""
-    x = dataset.loc[rows, features].to_numpy(dtype=float)
-    y = dataset.loc[rows, "action"].to_numpy(dtype=np.int64)
-    if latency and (rows & searched).any():  # D0 alone (π_0) has no searches
-        lx, ly = latency_pairs(dataset, rows & searched, latency, features)
+def augmented(x: np.ndarray, y: np.ndarray, dataset: pd.DataFrame, searched: np.ndarray, features: list[str], *,
+              latency: int, noise: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """π's pairs ``(x, y)``, then (``latency`` > 0) the latency pairs of the ``searched`` rows of ``dataset``, then
+    ``noise`` noisy copies of all; ``(x, y)`` themselves when both are 0."""
+    if latency and searched.any():  # D0 alone (π_0) has no searches
+        lx, ly = latency_pairs(dataset, searched, latency, features)
         x, y = np.concatenate([x, lx]), np.concatenate([y, ly])
     if noise:
         x, y = np.concatenate([x, noisy_copies(x, noise, rng)]), np.concatenate([y, np.tile(y, noise)])

@@ -144,10 +144,9 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
         rows = rows & ~wide
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
-    policy_x, policy_y = x[rows], y[rows]
-    if config.augment_noise or config.augment_latency:  # pistam.algorithm.augment; searched pairs alone for latency
-        policy_x, policy_y = augmented(dataset, rows, list(FEATURE_NAMES), searched=uct, latency=config.augment_latency,
-                                       noise=config.augment_noise, rng=augment_rng(config.seed, iteration))  # fmt: skip
+    policy_x, policy_y = augmented(x[rows], y[rows], dataset, rows & uct, list(FEATURE_NAMES),
+                                   latency=config.augment_latency, noise=config.augment_noise,
+                                   rng=augment_rng(config.seed, iteration))  # fmt: skip
     policy_x, policy_y = _with_mirror(policy_x, policy_y, config.mirror in ("policy", "both"))
     theta_x, theta_y = _with_mirror(x[theta_rows], y[theta_rows], config.mirror in ("theta", "both"))
     policy = make_policy(
