@@ -28,7 +28,7 @@ ALGORITHMS = ("pistam", "baseline")
 CLASS_WEIGHTS = ("none", "balanced")
 """How π weighs the labels (``Config.class_weight``)."""
 DATA_CHOICES = ("all", "searched")
-POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta")
+POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta", "delta_near")
 AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
@@ -127,8 +127,8 @@ class Config:
     (each action's pairs together weigh the same). Paper: "none". Study: docs/studies/policy-classifier.md."""
     policy_data: str = "delta"
     """What π_i is trained on: "all" of D, "searched" (only the UCT-labelled pairs once there are any) or
-    "delta" (those of the roll-ins from Δ alone: the wide roll-ins feed θ only).
-    Paper: "all". Study: docs/studies/policy-data.md."""
+    "delta" (those of the roll-ins from Δ alone: the wide roll-ins feed θ only) or "delta_near" (those and the
+    near roll-ins', ``rollins_near``). Paper: "all". Study: docs/studies/policy-data.md."""
     theta_data: str = "searched"
     """What θ_i (Eq. 3) is fitted on: "all" of D, or "searched" (only the UCT-labelled pairs once there are
     any; a prior D0, ``prior`` "eye_contact" or "demonstrations", stays in θ's data either way).
@@ -242,7 +242,7 @@ class Config:
         if self.rollin_lateral is not None:
             wide = self.rollins if self.rollins_wide is None else self.rollins_wide
             need(self.rollins_near <= wide, "rollins_near", f"an int in [0, the wide roll-ins = {wide}]")
-        if self.policy_data == "delta" and self.rollin_lateral is not None:
+        if self.policy_data.startswith("delta") and self.rollin_lateral is not None:
             all_wide = self.rollins_wide is None or self.rollins_wide >= self.rollins
             need(not all_wide, "policy_data", '"searched" or "all" when every roll-in is wide (π would have no pairs)')
         if self.rollin_lateral is not None and self.wide_steps is not None:

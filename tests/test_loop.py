@@ -148,7 +148,8 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
 
 def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     """``policy_data`` "delta": π learns from the searched pairs of the roll-ins from Δ, θ from those and the
-    wide roll-ins' (the last ``rollins_wide`` of each iteration, t > (rollins − rollins_wide)·T)."""
+    wide roll-ins' (the last ``rollins_wide`` of each iteration, t > (rollins − rollins_wide)·T); "delta_near"
+    keeps the pairs of the near roll-ins (the last ``rollins_near``) for π too."""
     from pistam.algorithm.loop import fit_models
 
     rng = np.random.default_rng(0)
@@ -166,6 +167,10 @@ def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     assert list(two_wide.classes_) == [3]
     no_wide, _ = fit_models(frame, config.replace(rollins_wide=0), 1)
     assert list(no_wide.classes_) == [3, 5]
+    near = config.replace(rollins_near=1, policy_data="delta_near")  # roll-in 2 starts near the ball
+    assert list(fit_models(frame, near, 1)[0].classes_) == [3, 5]
+    assert list(fit_models(frame, near.replace(policy_data="delta"), 1)[0].classes_) == [3]
+    assert list(fit_models(frame, near.replace(rollins_near=0), 1)[0].classes_) == [3]  # beside Δ: dropped
     first, _ = fit_models(frame.iloc[:30].drop(columns="t"), config, 0)
     assert list(first.classes_) == [0]  # π0 on D0, which has no t
     frame["t"] = frame["t"].where(frame["source"] == "uct")  # D0's t is missing once D holds searched pairs

@@ -125,7 +125,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
 
     Both see all of D (Algorithm 1, Eq. 3), unless ``config.policy_data`` or ``config.theta_data`` is
     "searched": then, once searches have labelled states, that model is fitted on those pairs alone, not on D0's.
-    "delta" drops the wide roll-ins' pairs from π's (``Config.rollin_lateral``; θ keeps them; a dataset
+    "delta" drops the wide roll-ins' pairs from π's (``Config.rollin_lateral``; θ keeps them), "delta_near" only
+    those of the wide roll-ins that do not start near the ball (``Config.rollins_near``; a dataset
     without a ``t`` column has no roll-in steps to tell them by, and π then keeps every searched pair).
     θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
     into θ through D0, and only D0's random labels are dropped. θ is shrunk by ``config.theta_shrinkage``,
@@ -139,9 +140,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     uct = (dataset["source"] == "uct").to_numpy() if "source" in dataset.columns else ~every
     searched = uct if uct.any() else every
     rows = every if config.policy_data == "all" else searched
-    if config.policy_data == "delta" and config.rollin_lateral is not None and uct.any() and "t" in dataset.columns:
+    delta = config.policy_data.startswith("delta")
+    if delta and config.rollin_lateral is not None and uct.any() and "t" in dataset.columns:
         wide = np.zeros(len(dataset), dtype=bool)
-        wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct])
+        wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct], near=config.policy_data == "delta")
         rows = rows & ~wide
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
     policy_x, policy_y = augmented(x[rows], y[rows], dataset, rows & uct, list(FEATURE_NAMES),

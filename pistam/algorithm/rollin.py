@@ -69,10 +69,11 @@ def n_rollin_steps(config: Config) -> int:
     return sum(rollin_length(config, k) for k in range(config.rollins))
 
 
-def wide_steps_mask(config: Config, t: np.ndarray) -> np.ndarray:
-    """``(n,)`` bool: which roll-in steps ``t`` (of any iteration ≥ 1) belong to a wide roll-in."""
+def wide_steps_mask(config: Config, t: np.ndarray, *, near: bool = True) -> np.ndarray:
+    """``(n,)`` bool: which roll-in steps ``t`` (of any iteration ≥ 1) belong to a wide roll-in (with ``near``
+    False, to a wide roll-in that does not start near the ball, ``is_near``)."""
     k = (np.asarray(t, dtype=np.int64) - 1) // config.rollin_steps
-    return np.array([is_wide(config, int(j)) for j in k], dtype=bool)
+    return np.array([is_wide(config, int(j)) and (near or not is_near(config, int(j))) for j in k], dtype=bool)
 
 
 def rollin_reset(env: HandoverEnv, config: Config, seed: int, k: int) -> np.ndarray:
