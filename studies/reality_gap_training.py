@@ -42,6 +42,7 @@ VARIANTS = {
     "rollin_world": {"rollin_world": "randomised"},
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
+    "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
 }
 """Each variant's changes to ``Config()``."""
 
