@@ -1,5 +1,7 @@
 """``pistam heldout``: held-out seeds, the same table on any number of workers, and its report's arithmetic."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -7,6 +9,7 @@ import pytest
 from pistam.cli import main
 from pistam.config import Config
 from pistam.experiments.heldout import COLUMNS, conditions_table, headline, heldout, report
+from pistam.experiments.runfolder import config_hash
 from pistam.seeds import DEVELOPMENT_SEEDS, HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
 
 
@@ -82,3 +85,9 @@ def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):
     assert (out / "heldout.md").read_text() in printed
     assert main(["heldout", "--quick", "--seeds", "3,x", "--out", str(tmp_path / "bad")]) == 2
     assert "--seeds must be comma-separated whole numbers" in capsys.readouterr().err
+    other = tmp_path / "other"
+    flags = ["--policy", "random_forest", "--mirror", "theta", "--factors", "", "--workers", "1", "--out", str(other)]
+    assert main(["heldout", "--quick", "--seeds", "3", "--algorithms", "pistam", *flags]) == 0
+    written = json.loads((other / "heldout.json").read_text())["config_hash"]
+    assert written == config_hash(Config.quick(policy="random_forest", mirror="theta"))
+    assert written != config_hash(Config.quick())
