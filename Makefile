@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint docs heldout
+.PHONY: reproduce test lint docs heldout heldout-boosting
 reproduce: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce --overwrite
 
@@ -15,6 +15,11 @@ test: $(STAMP)
 # its tables and report go to data/heldout/, which the README's held-out block is written from.
 heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
+
+# The same with a gradient-boosting π (θ on the mirror images, π on D alone), into data/heldout-hist_gradient_boosting/.
+heldout-boosting: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy hist_gradient_boosting --mirror theta \
+		--out data/heldout-hist_gradient_boosting
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

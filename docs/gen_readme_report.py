@@ -10,7 +10,9 @@ files is left as it is):
   config hash (from the run's ``run.json``). Written into README.md and docs/results.md.
 - ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
-  the clean table and the targets in README.md, every condition as well in docs/results.md.
+  the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_boosting``:
+  the same from ``data/heldout-hist_gradient_boosting/`` (``make heldout-boosting``: π a gradient-boosting
+  classifier).
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -35,6 +37,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RUN = Path("data/runs/reproduce")
 HELDOUT = ROOT / "data" / "heldout"
+HELDOUT_BLOCKS = {
+    "heldout": (HELDOUT, "`make heldout` (`pistam heldout --out data/heldout`)"),
+    "heldout_boosting": (
+        ROOT / "data" / "heldout-hist_gradient_boosting",
+        "`make heldout-boosting` (`pistam heldout --policy hist_gradient_boosting --mirror theta "
+        "--out data/heldout-hist_gradient_boosting`)",
+    ),
+}
+"""Each held-out block: the folder its tables are read from and the command that wrote them."""
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"
 DEVIATIONS = ROOT / "docs" / "deviations.md"
@@ -94,8 +105,8 @@ def report_block(run: Path, commit: str, shown: str | None = None) -> str:
     return source + "\n\n" + results_markdown(run)
 
 
-def heldout_block(folder: Path, commit: str, *, conditions: bool) -> str:
-    """The ``heldout`` block: where the numbers come from, then the report of ``folder``'s tables."""
+def heldout_block(folder: Path, commit: str, *, conditions: bool, command: str = HELDOUT_BLOCKS["heldout"][1]) -> str:
+    """A held-out block: where the numbers come from (``command``), then the report of ``folder``'s tables."""
     import pandas as pd
 
     from pistam.experiments.heldout import report
@@ -103,8 +114,8 @@ def heldout_block(folder: Path, commit: str, *, conditions: bool) -> str:
     source = json.loads((folder / "heldout.json").read_text())
     shown = folder.relative_to(ROOT).as_posix() if folder.is_relative_to(ROOT) else folder.as_posix()
     line = (
-        f"Generated from the tables in `{shown}/`, written by `make heldout` (`pistam heldout --out {shown}`) at "
-        f"commit `{commit}` (config hash `{source['config_hash']}`); put here by `python docs/gen_readme_report.py`."
+        f"Generated from the tables in `{shown}/`, written by {command} at commit `{commit}` (config hash "
+        f"`{source['config_hash']}`); put here by `python docs/gen_readme_report.py`."
     )
     table = pd.read_parquet(folder / "heldout.parquet")
     iterations = pd.read_parquet(folder / "heldout_iterations.parquet")
@@ -128,7 +139,9 @@ def deviations_block(relative_to: str) -> str:
     return "\n".join(lines)
 
 
-def render(run: Path | None, commit: str | None, heldout_commit: str | None = None) -> dict[Path, str]:
+def render(
+    run: Path | None, commit: str | None, heldout_commit: str | None = None, boosting_commit: str | None = None
+) -> dict[Path, str]:
     """The files as they should read: each existing file with its blocks regenerated.
 
     Without ``run`` (or when its folder is absent) the report blocks are left as they are; without ``commit`` the
@@ -136,8 +149,8 @@ def render(run: Path | None, commit: str | None, heldout_commit: str | None = No
     """
     wanted = {}
     files = (
-        (README, ("report", "heldout", "deviations")),
-        (RESULTS, ("report", "heldout")),
+        (README, ("report", *HELDOUT_BLOCKS, "deviations")),
+        (RESULTS, ("report", *HELDOUT_BLOCKS)),
         (DEVIATIONS, ("deviations",)),
     )
     for path, names in files:
@@ -145,7 +158,7 @@ def render(run: Path | None, commit: str | None, heldout_commit: str | None = No
             continue
         text = path.read_text()
         for name in names:
-            if name not in text:
+            if markers(name)[0] not in text:
                 continue
             if name == "report":
                 if run is None or not (run / "run.json").exists():
@@ -153,11 +166,14 @@ def render(run: Path | None, commit: str | None, heldout_commit: str | None = No
                 rev = commit or recorded_commit(block(text, "report")) or head_commit()
                 shown = run.relative_to(ROOT).as_posix() if run.is_relative_to(ROOT) else run.as_posix()
                 text = replace_block(text, name, report_block(run, rev, shown))
-            elif name == "heldout":
-                if not (HELDOUT / "heldout.json").exists():
+            elif name in HELDOUT_BLOCKS:
+                folder, command = HELDOUT_BLOCKS[name]
+                if not (folder / "heldout.json").exists():
                     continue
-                rev = heldout_commit or recorded_commit(block(text, "heldout")) or head_commit()
-                text = replace_block(text, name, heldout_block(HELDOUT, rev, conditions=path == RESULTS))
+                given = heldout_commit if name == "heldout" else boosting_commit
+                rev = given or recorded_commit(block(text, name)) or head_commit()
+                body = heldout_block(folder, rev, conditions=path == RESULTS, command=command)
+                text = replace_block(text, name, body)
             else:
                 folder = path.parent.relative_to(ROOT).as_posix()
                 text = replace_block(text, name, deviations_block("" if folder == "." else folder))
@@ -170,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, default=ROOT / RUN, help="the reproduce run folder (data/runs/reproduce)")
     parser.add_argument("--commit", help="the commit that made the run (default: git's HEAD)")
     parser.add_argument("--heldout-commit", help="the commit that wrote data/heldout/ (default: the block's)")
+    parser.add_argument("--boosting-commit", help="the commit that wrote data/heldout-hist_gradient_boosting/")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a block is out of date")
     args = parser.parse_args(argv)
     run = args.run.resolve()
@@ -177,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{run}: no run.json (run `make reproduce` first); the report blocks are left as they are")
     commit = args.commit or (None if args.check else head_commit())
     stale = []
-    for path, text in render(run, commit, args.heldout_commit).items():
+    for path, text in render(run, commit, args.heldout_commit, args.boosting_commit).items():
         if path.read_text() != text:
             stale.append(path)
             if not args.check:

@@ -114,14 +114,18 @@ def test_the_results_blocks_are_what_the_generator_writes_from_the_reproduce_run
         assert gen.block(text, "report") == gen.report_block(RUN, commit, "data/runs/reproduce"), path.name
 
 
-@pytest.mark.skipif(not (gen.HELDOUT / "heldout.json").exists(), reason="no make heldout tables in data/heldout")
-def test_the_heldout_blocks_are_what_the_generator_writes_from_data_heldout():
+@pytest.mark.parametrize("name", list(gen.HELDOUT_BLOCKS))
+def test_the_heldout_blocks_are_what_the_generator_writes_from_their_tables(name):
+    folder, command = gen.HELDOUT_BLOCKS[name]
+    if not (folder / "heldout.json").exists():
+        pytest.skip(f"no held-out tables in {folder}")
     for path, conditions in ((README, False), (ROOT / "docs" / "results.md", True)):
         text = path.read_text()
-        commit = gen.recorded_commit(gen.block(text, "heldout"))
-        assert commit, f"{path.name}: the heldout block names no commit"
-        assert gen.block(text, "heldout") == gen.heldout_block(gen.HELDOUT, commit, conditions=conditions), path.name
-    assert "| pistam | all | realistic |" in gen.block((ROOT / "docs" / "results.md").read_text(), "heldout")
+        commit = gen.recorded_commit(gen.block(text, name))
+        assert commit, f"{path.name}: the {name} block names no commit"
+        expected = gen.heldout_block(folder, commit, conditions=conditions, command=command)
+        assert gen.block(text, name) == expected, path.name
+    assert "| pistam | all | realistic |" in gen.block((ROOT / "docs" / "results.md").read_text(), name)
 
 
 def test_the_results_blocks_of_the_readme_and_the_site_are_the_same():
