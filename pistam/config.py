@@ -34,6 +34,7 @@ EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
 ROLLIN_NOISES = ("none", "realistic")
 ROLLIN_WORLDS = ("nominal", "randomised", "partner")
+LATENCY_COMPENSATIONS = ("none", "odometry")
 PRESETS = ("default", "paper")
 """The named configurations (``Config.preset``): the default run and the paper-literal one."""
 QUICK = dict(
@@ -182,6 +183,10 @@ class Config:
     """k > 0 also trains π on the pairs (s_h, a*_{h+k}) along each search's best path: the state k steps late
     and the action the true state needs (``pistam.algorithm.augment``). Paper: 0.
     Study: docs/studies/reality_gap_training.md."""
+    latency_compensation: str = "none"
+    """How a controller meets late observations in the reality-gap suite: "none" (it acts on what it sees) or
+    "odometry" (it rolls a k-step-old observation forward with its last k commands, ``pistam.env.odometry``);
+    the same as "none" without latency. Paper: "none". Study: docs/studies/latency-compensation.md."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms. Paper: 10."""
     trial_steps: int = 60
@@ -378,19 +383,10 @@ def deviations() -> list[Deviation]:
 
 
 _CHOICES: dict[str, tuple[str, ...]] = {
-    "prior": PRIORS,
-    "policy_data": POLICY_DATA_CHOICES,
-    "theta_data": DATA_CHOICES,
-    "rollout": ROLLOUTS,
-    "backup": BACKUPS,
-    "value": VALUES,
-    "theta_encoding": ENCODINGS,
-    "policy": POLICIES,
-    "class_weight": CLASS_WEIGHTS,
-    "affordance": AFFORDANCES,
-    "epsilon_schedule": EPSILON_SCHEDULES,
-    "mirror": MIRRORS,
-    "rollin_noise": ROLLIN_NOISES,
-    "rollin_world": ROLLIN_WORLDS,
-}
+    "prior": PRIORS, "policy_data": POLICY_DATA_CHOICES, "theta_data": DATA_CHOICES, "rollout": ROLLOUTS,
+    "backup": BACKUPS, "value": VALUES, "theta_encoding": ENCODINGS, "policy": POLICIES,
+    "class_weight": CLASS_WEIGHTS, "affordance": AFFORDANCES, "epsilon_schedule": EPSILON_SCHEDULES,
+    "mirror": MIRRORS, "rollin_noise": ROLLIN_NOISES, "rollin_world": ROLLIN_WORLDS,
+    "latency_compensation": LATENCY_COMPENSATIONS,
+}  # fmt: skip
 """String fields and their allowed values."""

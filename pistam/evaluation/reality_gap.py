@@ -27,6 +27,7 @@ import pandas as pd
 
 from pistam.algorithm.evaluate import run_trial
 from pistam.config import Config
+from pistam.env.odometry import Compensator, measure_deltas
 from pistam.env.perturbations import FACTORS, LEVEL_NAMES, LEVELS, Perturbation, PerturbedEnv
 from pistam.evaluation.ladder import _controller, saved_policies
 from pistam.evaluation.statistics import stratified_bootstrap_ci
@@ -61,14 +62,38 @@ def conditions(
     return found
 
 
+_DELTAS: dict[tuple, np.ndarray] = {}
+"""``measure_deltas`` per world (``Config.world``), measured once per process."""
+
+
+def _deltas(config: Config) -> np.ndarray:
+    if config.world not in _DELTAS:
+        env = config.make_env()
+        try:
+            _DELTAS[config.world] = measure_deltas(env)
+        finally:
+            env.close()
+    return _DELTAS[config.world]
+
+
+def compensated(config: Config, perturbation: Perturbation, act):
+    """``act`` as it runs under ``perturbation``: wrapped in a ``Compensator`` when the config compensates
+    latency (``Config.latency_compensation``) and the world has some, else ``act`` itself."""
+    if config.latency_compensation == "none" or not perturbation.latency:
+        return act
+    return Compensator(act, _deltas(config), perturbation.latency)
+
+
 def perturbed_trials(config: Config, perturbation: Perturbation, act_for, trials: int, first_seed: int) -> list:
     """(reward, success, steps) of ``trials`` trials under one perturbation, trial k from Δ seed ``first_seed`` + k
-    with the controller ``act_for(env, k)`` (``env`` the unwrapped ``HandoverEnv``)."""
+    with the controller ``act_for(env, k)`` (``env`` the unwrapped ``HandoverEnv``), compensated for latency
+    where the config says so (``compensated``)."""
     env = PerturbedEnv(config.make_env(), perturbation)
     try:
         rows = []
         for k in range(trials):
-            trial = run_trial(env, act_for(env.unwrapped, k), seed=first_seed + k, steps=config.trial_steps)
+            act = compensated(config, perturbation, act_for(env.unwrapped, k))
+            trial = run_trial(env, act, seed=first_seed + k, steps=config.trial_steps)
             rows.append((trial.mean_reward, trial.success, trial.steps_taken))
         return rows
     finally:

@@ -1,0 +1,84 @@
+"""Latency compensation: the robot rolls a late observation forward with the commands it sent since.
+
+A camera frame carries its timestamp, so a robot knows how old the state it sees is; it also knows which actions
+it commanded since then. ``Compensator`` wraps a controller: with an observation ``age`` steps old, it adds the
+expected change of the state under each of the last ``age`` commands (a Smith predictor whose model is the
+robot's own odometry) and lets the controller act on that prediction. With age 0 it passes the observation
+through unchanged, so in a world without latency the controller is the same, bit for bit.
+
+The expected change of each action is ``measure_deltas``: the per-feature median of s' − s over the transitions
+of clean trials of the scripted controller, with a share of random actions so that every action is taken, from
+starts of their own seeds (``ODOMETRY_SEED``), never an evaluation trial's. The partner's features (attention,
+the hand's drift) have median change 0: the prediction keeps their last observed values.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from pistam.env.actions import N_ACTIONS
+from pistam.env.handover import OBS_BOUND, HandoverEnv
+from pistam.env.scripted import scripted_action
+
+ODOMETRY_SEED = 0x0D0
+"""Seeds the starts and the random actions of ``measure_deltas`` (apart from every trial seed)."""
+ODOMETRY_TRIALS = 40
+"""Clean trials whose transitions ``measure_deltas`` takes the medians over."""
+EXPLORE = 0.3
+"""Share of ``measure_deltas``' steps that take a uniformly random action instead of the scripted one."""
+
+
+def measure_deltas(env: HandoverEnv, *, trials: int = ODOMETRY_TRIALS, steps: int = 60) -> np.ndarray:
+    """(N_ACTIONS, N_FEATURES): the median change of each feature under each action (module docstring); an
+    action never taken gets zeros."""
+    rng = np.random.default_rng(ODOMETRY_SEED)
+    starts = rng.integers(2**31, size=trials)
+    before, actions, after = [], [], []
+    for seed in starts:
+        obs, _ = env.reset(seed=int(seed))
+        for _ in range(steps):
+            explore = rng.random() < EXPLORE
+            action = int(rng.integers(N_ACTIONS)) if explore else scripted_action(obs)
+            new, _, terminated, truncated, _ = env.step(action)
+            before.append(obs), actions.append(action), after.append(new)
+            obs = new
+            if terminated or truncated:
+                break
+    change, taken = np.asarray(after) - np.asarray(before), np.asarray(actions)
+    deltas = np.zeros((N_ACTIONS, change.shape[1]))
+    for action in np.unique(taken):
+        deltas[action] = np.median(change[taken == action], axis=0)
+    return deltas
+
+
+class Compensator:
+    """``act`` acting on the observation rolled forward by the commands sent since it was taken.
+
+    ``latency`` is how many steps late the world delivers each observation (the first ones are the start's,
+    so an observation's age is min(steps so far, latency)). One compensator serves one trial: make a new one
+    for the next.
+    """
+
+    def __init__(self, act: Callable[[np.ndarray], int], deltas: np.ndarray, latency: int) -> None:
+        if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
+            raise ValueError(f"latency must be a whole number of steps ≥ 0, got {latency!r}")
+        if deltas.ndim != 2 or deltas.shape[0] != N_ACTIONS:
+            raise ValueError(f"deltas must be (N_ACTIONS = {N_ACTIONS}, features), got shape {deltas.shape}")
+        self.act, self.deltas, self.latency = act, deltas, latency
+        self.sent: deque[int] = deque(maxlen=latency)
+        """The last ``latency`` commands, oldest first."""
+
+    def predict(self, obs: np.ndarray) -> np.ndarray:
+        """The observation plus the expected change of every command sent since it was taken."""
+        if not self.sent:
+            return obs
+        return np.clip(obs + self.deltas[list(self.sent)].sum(axis=0), -OBS_BOUND, OBS_BOUND)
+
+    def __call__(self, obs: np.ndarray) -> int:
+        action = int(self.act(self.predict(obs)))
+        if self.latency:
+            self.sent.append(action)
+        return action
