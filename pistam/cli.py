@@ -152,7 +152,7 @@ def _add_other_commands(sub) -> None:
 
 def _add_heldout(sub, presets) -> None:
     """The parser of heldout."""
-    from pistam.config import MIRRORS, POLICIES
+    from pistam.config import LATENCY_COMPENSATIONS, MIRRORS, POLICIES
 
     ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
                         "perturbations; IQMs with bootstrap intervals")  # fmt: skip
@@ -161,6 +161,8 @@ def _add_heldout(sub, presets) -> None:
     ho.add_argument("--config", help="a config JSON file (see pistam/config.py) instead of a preset")
     ho.add_argument("--policy", choices=POLICIES, help="the classifier π (default: the base config's)")
     ho.add_argument("--mirror", choices=MIRRORS, help="which models also learn D's mirror image")
+    ho.add_argument("--latency-compensation", choices=LATENCY_COMPENSATIONS,
+                    help="how π meets late observations (pistam.env.odometry)")  # fmt: skip
     ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
     ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
                     "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip
