@@ -34,7 +34,13 @@ QUESTION = (
     "Does rolling a late observation forward with the commands sent since keep π-STAM's π_3 at ≥ 0.9× "
     "its clean reward with ≥ 70 % handovers under one step of latency, and under all realistic factors?"
 )
-CONCLUSION = "To be written from the table."
+CONCLUSION = (
+    "Yes for one step of latency, the realistic level: rolling the late observation forward with the commands sent"
+    " since brings π-STAM's π_3 and the scripted controller back to about their clean reward and handovers, and"
+    " under three steps they keep most of their reward. Without latency it changes nothing, so it is the default"
+    " (``Config.paper()`` keeps none). All realistic factors together stay missed: the compensation closes part"
+    " of that gap, and what is left comes from the other factors acting at once."
+)
 CAPTION = "π-STAM's π_3 and the scripted controller with each latency compensation: IQM [95 % CI], mean, handovers"
 SUITE = (
     ("clean", "clean", Perturbation()),

@@ -10,7 +10,9 @@ under each condition:
 
 A trial's perturbation draws come from its own seed (``PerturbedEnv``), so the table is the same for any number
 of workers. UCT as the controller plans from the simulator's true state in the perturbed world (its dynamics,
-partner and start): the sensing factors do not reach it, and it does not know of ``action_repeat``.
+partner and start): the sensing factors do not reach it, and it does not know of ``action_repeat``. With
+``Config.latency_compensation = "odometry"`` every controller meets a world with latency through a
+``pistam.env.odometry.Compensator`` (``compensated``); without latency it is the controller itself.
 
 ``reality_gap`` returns one row per trial: controller, algorithm, iteration, factor, level, value (the factor's
 setting; NaN for clean and all), trial, seed, reward (mean reward per step, as in ``run_trial``), success, steps.
