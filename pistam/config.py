@@ -183,7 +183,7 @@ class Config:
     """k > 0 also trains π on the pairs (s_h, a*_{h+k}) along each search's best path: the state k steps late
     and the action the true state needs (``pistam.algorithm.augment``). Paper: 0.
     Study: docs/studies/reality_gap_training.md."""
-    latency_compensation: str = "none"
+    latency_compensation: str = "odometry"
     """How a controller meets late observations in the reality-gap suite: "none" (it acts on what it sees) or
     "odometry" (it rolls a k-step-old observation forward with its last k commands, ``pistam.env.odometry``);
     the same as "none" without latency. Paper: "none". Study: docs/studies/latency-compensation.md."""

@@ -70,7 +70,7 @@ SETTINGS: dict[str, Setting] = {
     "rollin_world": Setting("nominal", "reality_gap_training"),
     "augment_noise": Setting(0, "reality_gap_training"),
     "augment_latency": Setting(0, "reality_gap_training"),
-    "latency_compensation": Setting("none", "latency-compensation"),
+    "latency_compensation": Setting("none", "latency-compensation", "one step late, every controller loses handovers"),
     "trials": Setting(10),
     "trial_steps": Setting(),
     "trial_seed": Setting(),
