@@ -73,7 +73,7 @@ def test_the_measured_changes_are_the_actions_steps(deltas):
 
 
 def test_compensation_is_the_identity_without_latency_and_acts_with_it():
-    config = Config.quick(trial_steps=30)
+    config = Config.quick(trial_steps=30, latency_compensation="none")
     on = config.replace(latency_compensation="odometry")
     assert compensated(on, Perturbation(), scripted_action) is scripted_action
     assert compensated(config, Perturbation(latency=1), scripted_action) is scripted_action

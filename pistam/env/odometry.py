@@ -8,8 +8,9 @@ through unchanged, so in a world without latency the controller is the same, bit
 
 The expected change of each action is ``measure_deltas``: the per-feature median of s' − s over the transitions
 of clean trials of the scripted controller, with a share of random actions so that every action is taken, from
-starts of their own seeds (``ODOMETRY_SEED``), never an evaluation trial's. The partner's features (attention,
-the hand's drift) have median change 0: the prediction keeps their last observed values.
+starts of their own seeds (``ODOMETRY_SEED``), never an evaluation trial's. The attention bit has median change 0,
+so the prediction keeps its last observed value; the ball's typical motion while the human presents it is part of
+every action's median.
 """
 
 from __future__ import annotations
