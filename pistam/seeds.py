@@ -16,6 +16,7 @@ run in any order, on any worker, and draw the same numbers.
 | a ladder trial's controller | ``[seed, trial seed, 0x7A1]`` | ``ladder`` |
 | π_i's noisy copies of its pairs (``Config.augment_noise``) | ``[seed, i, 0xA06]`` | ``augment.noisy_copies`` |
 | a random walk to search from (benchmarks, tests) | ``walk_seed`` | ``searches.walk_starts`` |
+| the odometry table's starts and random actions (one per world) | ``[0x0D07]`` | ``odometry.measure_deltas`` |
 
 Evaluation trial k starts from Δ with seed ``config.trial_seed + k`` (``pistam.config``).
 
@@ -38,6 +39,7 @@ POLICY_WORD, THETA_WORD, START_WORD = 1, 2, 0
 ROLLIN_SALT = 0x5011
 LATERAL_SALT = 0x1A7
 LADDER_SALT = 0x7A1
+ODOMETRY_SALT = 0x0D07
 AUGMENT_SALT = 0xA06
 
 DEVELOPMENT_SEEDS = (0, 1, 2, 3, 4, 5)
@@ -111,6 +113,11 @@ def lateral_rng(start: int) -> np.random.Generator:
 def ladder_rng(seed: int, trial_seed: int) -> np.random.Generator:
     """A reference controller's draws in the ladder trial of Δ seed ``trial_seed``."""
     return _generator(seed, trial_seed, LADDER_SALT)
+
+
+def odometry_rng() -> np.random.Generator:
+    """The starts and random actions of the latency compensation's table (``odometry.measure_deltas``)."""
+    return _generator(ODOMETRY_SALT)
 
 
 def walk_rng(walk_seed: int) -> np.random.Generator:

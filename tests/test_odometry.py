@@ -6,17 +6,19 @@ import pytest
 from pistam.config import Config
 from pistam.env import FEATURE_INDEX, N_ACTIONS, N_FEATURES, HandoverEnv, action_index
 from pistam.env.actions import BODY_STEP, HAND_STEP, HEAD_STEP
+from pistam.env.features import OUT_OF_VIEW
 from pistam.env.odometry import Compensator, measure_deltas
-from pistam.env.perturbations import Perturbation
+from pistam.env.perturbations import Perturbation, PerturbedEnv
 from pistam.env.scripted import scripted_action
 from pistam.evaluation.reality_gap import compensated, perturbed_trials
+from pistam.seeds import odometry_rng
 
 
 @pytest.fixture(scope="module")
 def deltas():
     env = HandoverEnv()
     try:
-        return measure_deltas(env, trials=12)
+        return measure_deltas(env, odometry_rng(), trials=12)
     finally:
         env.close()
 
@@ -43,12 +45,61 @@ def test_the_prediction_adds_the_changes_of_the_last_k_commands(latency):
     table = rng.normal(scale=0.01, size=(N_ACTIONS, N_FEATURES))
     seen, sent = [], []
     act = Compensator(_recorder(seen), table, latency=latency)
-    obs = np.zeros(N_FEATURES)
+    obs = np.full(N_FEATURES, 0.5)
+    seeing = [FEATURE_INDEX["top_visible"], FEATURE_INDEX["bottom_visible"]]
+    obs[seeing] = 1.0  # both cameras see the ball: every feature but the visible bits is predicted
     for step in range(6):
         expected = table[sent[-latency:]].sum(axis=0) if sent else np.zeros(N_FEATURES)
+        expected[seeing] = 0.0
         sent.append(act(obs))
         np.testing.assert_allclose(seen[step], obs + expected, atol=1e-15, err_msg=f"step {step}")
     assert len(act.sent) == latency
+
+
+def test_image_coordinates_and_bits_stay_what_they_can_be():
+    i = FEATURE_INDEX
+    table = np.zeros((N_ACTIONS, N_FEATURES))
+    table[0, [i["top_u"], i["bottom_u"], i["top_visible"], i["lhand_closed"], i["ball_x"]]] = (0.3, 0.3, 1.0, 1.0, 0.1)
+    obs = np.zeros(N_FEATURES)
+    obs[[i["top_u"], i["top_v"], i["top_visible"]]] = (1.9, 0.0, 1.0)  # the top camera sees the ball
+    obs[[i["bottom_u"], i["bottom_v"], i["bottom_visible"]]] = (OUT_OF_VIEW, OUT_OF_VIEW, 0.0)  # the bottom does not
+    obs[i["lhand_closed"]] = 1.0
+    act = Compensator(lambda o: 0, table, latency=1)
+    act(obs)
+    predicted = act.predict(obs)
+    assert predicted[i["ball_x"]] == pytest.approx(0.1)
+    assert predicted[i["top_u"]] == OUT_OF_VIEW and predicted[i["top_visible"]] == 1.0
+    assert (predicted[[i["bottom_u"], i["bottom_v"], i["bottom_visible"]]] == (OUT_OF_VIEW, OUT_OF_VIEW, 0.0)).all()
+    assert predicted[i["lhand_closed"]] == 1.0
+
+
+@pytest.mark.parametrize("latency", [1, 2])
+def test_the_prediction_is_where_the_robot_is_now(deltas, latency):
+    """Turning the head left every step: the late observation lags by ``latency`` steps, the prediction does not."""
+    env = PerturbedEnv(HandoverEnv(), Perturbation(latency=latency))
+    yaw, left, errors, lags = FEATURE_INDEX["head_yaw"], action_index("H-L"), [], []
+    try:
+        obs, _ = env.reset(seed=3)
+        act = Compensator(lambda o: left, deltas, latency=latency)
+        for _ in range(6):
+            now = env.unwrapped.features()[yaw]
+            errors.append(abs(act.predict(obs)[yaw] - now))
+            lags.append(now - obs[yaw])
+            obs, *_ = env.step(act(obs))
+    finally:
+        env.close()
+    assert max(errors) < 0.03
+    assert lags[latency:] == pytest.approx([latency * HEAD_STEP] * (6 - latency), abs=0.03)
+
+
+def test_the_table_is_the_same_from_the_same_generator():
+    env = HandoverEnv()
+    try:
+        first, second = (measure_deltas(env, odometry_rng(), trials=3) for _ in range(2))
+    finally:
+        env.close()
+    assert np.array_equal(first, second)
+    assert not first.any(axis=1).all()  # 3 short trials leave some action untaken: its row is zeros
 
 
 def test_bad_compensator_inputs_are_refused():
@@ -56,6 +107,7 @@ def test_bad_compensator_inputs_are_refused():
         Compensator(scripted_action, np.zeros((N_ACTIONS, N_FEATURES)), latency=-1)
     with pytest.raises(ValueError, match="deltas must be"):
         Compensator(scripted_action, np.zeros((3, N_FEATURES)), latency=1)
+    assert Compensator(scripted_action, np.zeros((N_ACTIONS, N_FEATURES)), latency=np.int64(2)).latency == 2
     with pytest.raises(ValueError, match="latency_compensation"):
         Config(latency_compensation="kalman")
 

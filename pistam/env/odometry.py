@@ -8,34 +8,41 @@ through unchanged, so in a world without latency the controller is the same, bit
 
 The expected change of each action is ``measure_deltas``: the per-feature median of s' − s over the transitions
 of clean trials of the scripted controller, with a share of random actions so that every action is taken, from
-starts of their own seeds (``ODOMETRY_SEED``), never an evaluation trial's. The attention bit has median change 0,
-so the prediction keeps its last observed value; the ball's typical motion while the human presents it is part of
-every action's median.
+starts drawn by a generator of its own (``pistam.seeds.odometry_rng``). The attention bit has median change 0, so
+the prediction keeps its last observed value; the ball's typical motion while the human presents it is part of
+every action's median. A camera's image coordinates are predicted only while it sees the ball (and stay within
+±``OUT_OF_VIEW``), its visible bit is never changed, and the hands' bits stay in [0, 1].
 """
 
 from __future__ import annotations
 
+import numbers
 from collections import deque
 from collections.abc import Callable
 
 import numpy as np
 
 from pistam.env.actions import N_ACTIONS
+from pistam.env.features import FEATURE_INDEX, OUT_OF_VIEW
 from pistam.env.handover import OBS_BOUND, HandoverEnv
 from pistam.env.scripted import scripted_action
 
-ODOMETRY_SEED = 0x0D0
-"""Seeds the starts and the random actions of ``measure_deltas`` (apart from every trial seed)."""
 ODOMETRY_TRIALS = 40
 """Clean trials whose transitions ``measure_deltas`` takes the medians over."""
 EXPLORE = 0.3
 """Share of ``measure_deltas``' steps that take a uniformly random action instead of the scripted one."""
+_CAMERAS = tuple(
+    (np.array([FEATURE_INDEX[f"{c}_u"], FEATURE_INDEX[f"{c}_v"]]), FEATURE_INDEX[f"{c}_visible"])
+    for c in ("top", "bottom")
+)
+_HANDS = np.array([FEATURE_INDEX["lhand_closed"], FEATURE_INDEX["rhand_closed"]])
 
 
-def measure_deltas(env: HandoverEnv, *, trials: int = ODOMETRY_TRIALS, steps: int = 60) -> np.ndarray:
-    """(N_ACTIONS, N_FEATURES): the median change of each feature under each action (module docstring); an
-    action never taken gets zeros."""
-    rng = np.random.default_rng(ODOMETRY_SEED)
+def measure_deltas(
+    env: HandoverEnv, rng: np.random.Generator, *, trials: int = ODOMETRY_TRIALS, steps: int = 60
+) -> np.ndarray:
+    """(N_ACTIONS, N_FEATURES): the median change of each feature under each action (module docstring), from
+    ``trials`` starts and random actions drawn from ``rng``; an action never taken gets zeros."""
     starts = rng.integers(2**31, size=trials)
     before, actions, after = [], [], []
     for seed in starts:
@@ -44,7 +51,9 @@ def measure_deltas(env: HandoverEnv, *, trials: int = ODOMETRY_TRIALS, steps: in
             explore = rng.random() < EXPLORE
             action = int(rng.integers(N_ACTIONS)) if explore else scripted_action(obs)
             new, _, terminated, truncated, _ = env.step(action)
-            before.append(obs), actions.append(action), after.append(new)
+            before.append(obs)
+            actions.append(action)
+            after.append(new)
             obs = new
             if terminated or truncated:
                 break
@@ -64,19 +73,25 @@ class Compensator:
     """
 
     def __init__(self, act: Callable[[np.ndarray], int], deltas: np.ndarray, latency: int) -> None:
-        if isinstance(latency, bool) or not isinstance(latency, int) or latency < 0:
+        if isinstance(latency, bool) or not isinstance(latency, numbers.Integral) or latency < 0:
             raise ValueError(f"latency must be a whole number of steps ≥ 0, got {latency!r}")
         if deltas.ndim != 2 or deltas.shape[0] != N_ACTIONS:
             raise ValueError(f"deltas must be (N_ACTIONS = {N_ACTIONS}, features), got shape {deltas.shape}")
-        self.act, self.deltas, self.latency = act, deltas, latency
-        self.sent: deque[int] = deque(maxlen=latency)
+        self.act, self.deltas, self.latency = act, deltas, int(latency)
+        self.sent: deque[int] = deque(maxlen=self.latency)
         """The last ``latency`` commands, oldest first."""
 
     def predict(self, obs: np.ndarray) -> np.ndarray:
-        """The observation plus the expected change of every command sent since it was taken."""
+        """The observation plus the expected change of every command sent since it was taken (module docstring:
+        which features are predicted and within which bounds)."""
         if not self.sent:
             return obs
-        return np.clip(obs + self.deltas[list(self.sent)].sum(axis=0), -OBS_BOUND, OBS_BOUND)
+        predicted = np.clip(obs + self.deltas[list(self.sent)].sum(axis=0), -OBS_BOUND, OBS_BOUND)
+        predicted[_HANDS] = np.clip(predicted[_HANDS], 0.0, 1.0)
+        for uv, visible in _CAMERAS:
+            predicted[visible] = obs[visible]
+            predicted[uv] = np.clip(predicted[uv], -OUT_OF_VIEW, OUT_OF_VIEW) if obs[visible] > 0.5 else obs[uv]
+        return predicted
 
     def __call__(self, obs: np.ndarray) -> int:
         action = int(self.act(self.predict(obs)))

@@ -22,6 +22,7 @@ its 95 % bootstrap interval over the trials (``pistam.evaluation.statistics``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,7 @@ from pistam.env.perturbations import FACTORS, LEVEL_NAMES, LEVELS, Perturbation,
 from pistam.evaluation.ladder import _controller, saved_policies
 from pistam.evaluation.statistics import stratified_bootstrap_ci
 from pistam.parallel import engine
+from pistam.seeds import odometry_rng
 
 REFERENCES = ("stand_still", "scripted", "uct")
 """The references the suite runs by default (the ladder's ``random`` and ``uct_theta`` are left out)."""
@@ -64,26 +66,29 @@ def conditions(
     return found
 
 
-_DELTAS: dict[tuple, np.ndarray] = {}
+_DELTAS: dict[tuple[int, float, float, int], np.ndarray] = {}
 """``measure_deltas`` per world (``Config.world``), measured once per process."""
 
 
 def _deltas(config: Config) -> np.ndarray:
+    """The latency compensation's table of expected changes in the config's world (``_DELTAS``)."""
     if config.world not in _DELTAS:
         env = config.make_env()
         try:
-            _DELTAS[config.world] = measure_deltas(env)
+            _DELTAS[config.world] = measure_deltas(env, odometry_rng())
         finally:
             env.close()
     return _DELTAS[config.world]
 
 
-def compensated(config: Config, perturbation: Perturbation, act):
+def compensated(
+    config: Config, perturbation: Perturbation, act: Callable[[np.ndarray], int]
+) -> Callable[[np.ndarray], int]:
     """``act`` as it runs under ``perturbation``: wrapped in a ``Compensator`` when the config compensates
     latency (``Config.latency_compensation``) and the world has some, else ``act`` itself."""
     if config.latency_compensation == "none" or not perturbation.latency:
         return act
-    return Compensator(act, _deltas(config), perturbation.latency)
+    return Compensator(act, _deltas(config), int(perturbation.latency))
 
 
 def perturbed_trials(config: Config, perturbation: Perturbation, act_for, trials: int, first_seed: int) -> list:
