@@ -47,7 +47,7 @@ def test_the_prediction_adds_the_changes_of_the_last_k_commands(latency):
     act = Compensator(_recorder(seen), table, latency=latency)
     obs = np.full(N_FEATURES, 0.5)
     seeing = [FEATURE_INDEX["top_visible"], FEATURE_INDEX["bottom_visible"]]
-    obs[seeing] = 1.0  # both cameras see the ball: every feature but the visible bits is predicted
+    obs[seeing] = 1.0  # both cameras see the ball and keep seeing it: their bits stay, every other feature moves
     for step in range(6):
         expected = table[sent[-latency:]].sum(axis=0) if sent else np.zeros(N_FEATURES)
         expected[seeing] = 0.0
@@ -57,18 +57,19 @@ def test_the_prediction_adds_the_changes_of_the_last_k_commands(latency):
 
 
 def test_image_coordinates_and_bits_stay_what_they_can_be():
+    """u, v within ±2 and the visible bit read from them; the no-image sentinel kept; the hands' bits in [0, 1]."""
     i = FEATURE_INDEX
     table = np.zeros((N_ACTIONS, N_FEATURES))
-    table[0, [i["top_u"], i["bottom_u"], i["top_visible"], i["lhand_closed"], i["ball_x"]]] = (0.3, 0.3, 1.0, 1.0, 0.1)
+    table[0, [i["top_u"], i["bottom_u"], i["top_visible"], i["lhand_closed"], i["ball_x"]]] = (0.3, -0.3, 1.0, 1.0, 0.1)
     obs = np.zeros(N_FEATURES)
     obs[[i["top_u"], i["top_v"], i["top_visible"]]] = (1.9, 0.0, 1.0)  # the top camera sees the ball
-    obs[[i["bottom_u"], i["bottom_v"], i["bottom_visible"]]] = (OUT_OF_VIEW, OUT_OF_VIEW, 0.0)  # the bottom does not
+    obs[[i["bottom_u"], i["bottom_v"], i["bottom_visible"]]] = (OUT_OF_VIEW, OUT_OF_VIEW, 0.0)  # no image: sentinel
     obs[i["lhand_closed"]] = 1.0
     act = Compensator(lambda o: 0, table, latency=1)
     act(obs)
     predicted = act.predict(obs)
     assert predicted[i["ball_x"]] == pytest.approx(0.1)
-    assert predicted[i["top_u"]] == OUT_OF_VIEW and predicted[i["top_visible"]] == 1.0
+    assert predicted[i["top_u"]] == OUT_OF_VIEW and predicted[i["top_visible"]] == 0.0  # moved out of the image
     assert (predicted[[i["bottom_u"], i["bottom_v"], i["bottom_visible"]]] == (OUT_OF_VIEW, OUT_OF_VIEW, 0.0)).all()
     assert predicted[i["lhand_closed"]] == 1.0
 

@@ -10,8 +10,9 @@ The expected change of each action is ``measure_deltas``: the per-feature median
 of clean trials of the scripted controller, with a share of random actions so that every action is taken, from
 starts drawn by a generator of its own (``pistam.seeds.odometry_rng``). The attention bit has median change 0, so
 the prediction keeps its last observed value; the ball's typical motion while the human presents it is part of
-every action's median. A camera's image coordinates are predicted only while it sees the ball (and stay within
-±``OUT_OF_VIEW``), its visible bit is never changed, and the hands' bits stay in [0, 1].
+every action's median. A camera's image coordinates stay within ±``OUT_OF_VIEW`` and its visible bit is read from
+them as ``features.project`` does; a camera that reads the no-image sentinel (the ball behind it, or missed) keeps
+it. The hands' bits stay in [0, 1].
 """
 
 from __future__ import annotations
@@ -89,8 +90,11 @@ class Compensator:
         predicted = np.clip(obs + self.deltas[list(self.sent)].sum(axis=0), -OBS_BOUND, OBS_BOUND)
         predicted[_HANDS] = np.clip(predicted[_HANDS], 0.0, 1.0)
         for uv, visible in _CAMERAS:
-            predicted[visible] = obs[visible]
-            predicted[uv] = np.clip(predicted[uv], -OUT_OF_VIEW, OUT_OF_VIEW) if obs[visible] > 0.5 else obs[uv]
+            if (obs[uv] == OUT_OF_VIEW).all() and obs[visible] < 0.5:  # behind the camera, or missed: no image
+                predicted[uv], predicted[visible] = obs[uv], obs[visible]
+                continue
+            predicted[uv] = np.clip(predicted[uv], -OUT_OF_VIEW, OUT_OF_VIEW)
+            predicted[visible] = float((np.abs(predicted[uv]) <= 1.0).all())  # as features.project has it
         return predicted
 
     def __call__(self, obs: np.ndarray) -> int:
