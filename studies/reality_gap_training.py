@@ -32,7 +32,9 @@ CONCLUSION = (
     "st to the ball's height but collapse its clean handovers; noisy and latency-shifted copies of π's pairs l"
     "ower both. One step of latency, the ball held higher or lower, and all realistic factors together stay mi"
     "ssed by every variant. A gradient-boosting π keeps more reward than the GMM under every factor but the angle"
-    " noise and meets as many conditions, but misses those three too."
+    " noise and meets as many conditions, but misses those three too. These variants were measured without latency"
+    " compensation; one step of latency is met at deployment instead, by rolling the late observation forward (the"
+    " latency-compensation study)."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
