@@ -47,7 +47,8 @@ PRESET_HELP = (
 
 def _add_run_commands(sub) -> None:
     """The parsers of reproduce and train: the same flags (train adds --algorithm)."""
-    from pistam.config import ALGORITHMS, DATA_CHOICES, EPSILON_SCHEDULES, MIRRORS, POLICIES, PRESETS, PRIORS
+    from pistam.config import PRESETS
+    from pistam.config_checks import ALGORITHMS, DATA_CHOICES, EPSILON_SCHEDULES, MIRRORS, POLICIES, PRIORS
 
     for name, helptext in (
         ("reproduce", "run π-STAM and the baseline on a preset; write tables, figures, recordings"),
@@ -152,7 +153,7 @@ def _add_other_commands(sub) -> None:
 
 def _add_heldout(sub, presets) -> None:
     """The parser of heldout."""
-    from pistam.config import LATENCY_COMPENSATIONS, MIRRORS, POLICIES
+    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES
 
     ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
                         "perturbations; IQMs with bootstrap intervals")  # fmt: skip

@@ -9,38 +9,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from pistam.config_checks import numeric_errors
+from pistam.config_checks import ALGORITHMS, numeric_errors, string_errors
 from pistam.presets import SETTINGS, SILENT, study_page
 
-PRIORS = ("random", "eye_contact", "demonstrations")
-ROLLOUTS = ("random", "null", "policy")
-BACKUPS = ("final", "mean")
-"""What UCT backs up (``Config.backup``)."""
-VALUES = ("average", "best")
-"""The V of Eq. 1 (``Config.value``)."""
-ENCODINGS = ("raw", "handover")
-"""How θ and the GMM policy see the state: "raw" (every raw feature, no encoding) or "handover"
-(``pistam.models.encoding``)."""
-GMM_ENCODINGS = {"gmm": "handover", "gmm-raw": "raw"}
-"""The encoding of each GMM policy name."""
-POLICIES = (*GMM_ENCODINGS, "random_forest", "hist_gradient_boosting")
-ALGORITHMS = ("pistam", "baseline")
-CLASS_WEIGHTS = ("none", "balanced")
-"""How π weighs the labels (``Config.class_weight``)."""
-DATA_CHOICES = ("all", "searched")
-POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta", "delta_near")
-AFFORDANCES = ("likelihood", "joint")
-EPSILON_SCHEDULES = ("constant", "decay", "all-first")
-MIRRORS = ("none", "theta", "policy", "both")
-ROLLIN_NOISES = ("none", "realistic")
-ROLLIN_WORLDS = ("nominal", "randomised", "partner")
-LATENCY_COMPENSATIONS = ("none", "odometry")
 PRESETS = ("default", "paper")
 """The named configurations (``Config.preset``): the default run and the paper-literal one."""
 QUICK = dict(
-    iterations=2, rollin_steps=3, rollins=1, rollin_lateral=None, rollins_wide=None, wide_steps=None, rollins_near=0,
-    horizon=2, simulations_per_legal=1, d0_per_action=4, d0_walk=4, trials=2, trial_steps=15
-)  # fmt: skip
+    iterations=2,
+    rollin_steps=3,
+    rollins=1,
+    rollin_lateral=None,
+    rollins_wide=None,
+    wide_steps=None,
+    rollins_near=0,
+    horizon=2,
+    simulations_per_legal=1,
+    d0_per_action=4,
+    d0_walk=4,
+    trials=2,
+    trial_steps=15,
+)
 """The sizes ``--quick`` shrinks a preset to: a few seconds per algorithm (tests, smoke runs)."""
 
 
@@ -260,11 +248,14 @@ class Config:
         need(self.reg_covar > 0.0, "reg_covar", "> 0")
         need(self.policy_reg_covar > 0.0, "policy_reg_covar", "> 0")
         need(self.rho > 0.0, "rho", "> 0")
-        for name, choices in _CHOICES.items():
-            need(isinstance(getattr(self, name), str) and getattr(self, name) in choices, name, f"one of {choices}")
+        for name, rule in string_errors(self):
+            need(False, name, rule)
         perturbed = self.rollin_noise != "none" or self.rollin_world != "nominal"
-        need(not perturbed or self.rollin_expert > 0, "rollin_expert", "> 0 when the roll-ins are perturbed "
-             "(rollin_noise, rollin_world): their searches run inside the roll-in")  # fmt: skip
+        need(
+            not perturbed or self.rollin_expert > 0,
+            "rollin_expert",
+            "> 0 when the roll-ins are perturbed (rollin_noise, rollin_world): their searches run inside the roll-in",
+        )
         need(self.augment_latency < self.horizon, "augment_latency", f"an int in [0, horizon − 1 = {self.horizon - 1}]")
         need(isinstance(self.record, bool), "record", "true or false")
         need(
@@ -380,13 +371,3 @@ def deviations() -> list[Deviation]:
         )
         for name in changed
     ]
-
-
-_CHOICES: dict[str, tuple[str, ...]] = {
-    "prior": PRIORS, "policy_data": POLICY_DATA_CHOICES, "theta_data": DATA_CHOICES, "rollout": ROLLOUTS,
-    "backup": BACKUPS, "value": VALUES, "theta_encoding": ENCODINGS, "policy": POLICIES,
-    "class_weight": CLASS_WEIGHTS, "affordance": AFFORDANCES, "epsilon_schedule": EPSILON_SCHEDULES,
-    "mirror": MIRRORS, "rollin_noise": ROLLIN_NOISES, "rollin_world": ROLLIN_WORLDS,
-    "latency_compensation": LATENCY_COMPENSATIONS,
-}  # fmt: skip
-"""String fields and their allowed values."""

@@ -1,10 +1,52 @@
-"""The numeric bounds of ``pistam.config.Config``'s fields and their check (the string fields' choices are in
-``pistam.config``). Data and one function: this module imports nothing of pistam."""
+"""What ``pistam.config.Config``'s fields may hold: the string fields' choices, the numeric fields' bounds, and
+their checks. Data and two functions: this module imports nothing of pistam."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+
+PRIORS = ("random", "eye_contact", "demonstrations")
+ROLLOUTS = ("random", "null", "policy")
+BACKUPS = ("final", "mean")
+"""What UCT backs up (``Config.backup``)."""
+VALUES = ("average", "best")
+"""The V of Eq. 1 (``Config.value``)."""
+ENCODINGS = ("raw", "handover")
+"""How θ and the GMM policy see the state: "raw" (every raw feature, no encoding) or "handover"
+(``pistam.models.encoding``)."""
+GMM_ENCODINGS = {"gmm": "handover", "gmm-raw": "raw"}
+"""The encoding of each GMM policy name."""
+POLICIES = (*GMM_ENCODINGS, "random_forest", "hist_gradient_boosting")
+ALGORITHMS = ("pistam", "baseline")
+CLASS_WEIGHTS = ("none", "balanced")
+"""How π weighs the labels (``Config.class_weight``)."""
+DATA_CHOICES = ("all", "searched")
+POLICY_DATA_CHOICES = (*DATA_CHOICES, "delta", "delta_near")
+AFFORDANCES = ("likelihood", "joint")
+EPSILON_SCHEDULES = ("constant", "decay", "all-first")
+MIRRORS = ("none", "theta", "policy", "both")
+ROLLIN_NOISES = ("none", "realistic")
+ROLLIN_WORLDS = ("nominal", "randomised", "partner")
+LATENCY_COMPENSATIONS = ("none", "odometry")
+CHOICES: dict[str, tuple[str, ...]] = {
+    "prior": PRIORS,
+    "policy_data": POLICY_DATA_CHOICES,
+    "theta_data": DATA_CHOICES,
+    "rollout": ROLLOUTS,
+    "backup": BACKUPS,
+    "value": VALUES,
+    "theta_encoding": ENCODINGS,
+    "policy": POLICIES,
+    "class_weight": CLASS_WEIGHTS,
+    "affordance": AFFORDANCES,
+    "epsilon_schedule": EPSILON_SCHEDULES,
+    "mirror": MIRRORS,
+    "rollin_noise": ROLLIN_NOISES,
+    "rollin_world": ROLLIN_WORLDS,
+    "latency_compensation": LATENCY_COMPENSATIONS,
+}
+"""String fields and their allowed values."""
 
 INT_BOUNDS: dict[str, tuple[int, int]] = {
     "seed": (0, 2**63 - 1),
@@ -66,3 +108,11 @@ def numeric_errors(config: object) -> Iterator[tuple[str, str]]:
         ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
         if not (ok and low <= value <= high):
             yield name, f"a finite number in [{low}, {high}]"
+
+
+def string_errors(config: object) -> Iterator[tuple[str, str]]:
+    """(field, rule) for every string field of ``config`` not among its ``CHOICES``."""
+    for name, choices in CHOICES.items():
+        value = getattr(config, name)
+        if not (isinstance(value, str) and value in choices):
+            yield name, f"one of {choices}"

@@ -23,7 +23,8 @@ from _table import save  # the same folder
 
 from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
-from pistam.config import LATENCY_COMPENSATIONS, Config
+from pistam.config import Config
+from pistam.config_checks import LATENCY_COMPENSATIONS
 from pistam.env.perturbations import FACTORS, Perturbation
 from pistam.env.scripted import scripted_action
 from pistam.evaluation.reality_gap import perturbed_trials

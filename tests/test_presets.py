@@ -156,7 +156,7 @@ def test_help_is_plain_text():
 
 
 def test_each_concept_has_one_definition():
-    from pistam import config
+    from pistam import config_checks as config
     from pistam.algorithm import loop, searches
     from pistam.models import policy, sta
     from pistam.uct import search as uct

@@ -17,7 +17,8 @@ import numpy as np
 import pandas as pd
 
 from pistam.algorithm.aggregation import pairs_to_frame
-from pistam.config import PRIORS, Config
+from pistam.config import Config
+from pistam.config_checks import PRIORS
 from pistam.env import FEATURE_INDEX, FEATURE_NAMES, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.actions import HEAD_ACTIONS
 from pistam.seeds import d0_rng

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pistam.algorithm.evaluate import greedy
-from pistam.config import ALGORITHMS, Config
+from pistam.config import Config
+from pistam.config_checks import ALGORITHMS
 from pistam.env import FEATURE_SCALE, N_ACTIONS, NULL_ACTION, HandoverEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.models.boosting import compiled

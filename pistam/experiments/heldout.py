@@ -30,7 +30,8 @@ import pandas as pd
 from pistam import artifacts
 from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
-from pistam.config import ALGORITHMS, Config
+from pistam.config import Config
+from pistam.config_checks import ALGORITHMS
 from pistam.env.perturbations import FACTORS
 from pistam.evaluation.reality_gap import condition_value, conditions, perturbed_trials
 from pistam.evaluation.statistics import probability_of_improvement_ci, stratified_bootstrap_ci

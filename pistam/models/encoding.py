@@ -98,7 +98,7 @@ class HandoverEncoding(TransformerMixin, BaseEstimator):
 def split(x: np.ndarray, encoding: str = "handover") -> tuple[np.ndarray, np.ndarray]:
     """Raw states ``(n, 36)`` → (continuous ``(n, 17)`` floats, bits ``(n, 3)`` 0/1 ints) of ``encode``.
 
-    With ``encoding`` "raw" (``pistam.config.ENCODINGS``) the states are returned as they are, with no bits."""
+    With ``encoding`` "raw" (``pistam.config_checks.ENCODINGS``) the states are returned as they are, with no bits."""
     if encoding == "raw":
         return x, np.zeros((len(x), 0), dtype=np.int64)
     z = encode(x)

@@ -25,7 +25,8 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from pistam.artifacts import atomic_path, read_npz, save_npz_atomic
-from pistam.config import CLASS_WEIGHTS, ENCODINGS, GMM_ENCODINGS, POLICIES, Config
+from pistam.config import Config
+from pistam.config_checks import CLASS_WEIGHTS, ENCODINGS, GMM_ENCODINGS, POLICIES
 from pistam.env.features import N_FEATURES
 from pistam.models.encoding import HandoverEncoding, bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.models.mixture import fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
@@ -60,10 +61,10 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         standardised with the training mean/std; constant features get scale 1).
     min_samples_per_component : int
         A class needs this many samples per component for ``k > 1``.
-    encoding : "raw" or "handover" (``pistam.config.ENCODINGS``)
+    encoding : "raw" or "handover" (``pistam.config_checks.ENCODINGS``)
         "raw": a mixture over every input feature (the paper's GMM classification). "handover": inputs are
         raw handover states (n, 36), encoded by ``pistam.models.encoding.encode``; the bits get Bernoulli factors.
-    class_weight : "none", "balanced" (``pistam.config.CLASS_WEIGHTS``) or dict label → weight
+    class_weight : "none", "balanced" (``pistam.config_checks.CLASS_WEIGHTS``) or dict label → weight
         "none": the class prior is the label share n_c / n (GMM classification). "balanced": every class gets
         the same prior (scikit-learn's ``class_weight="balanced"``, weights n / (C n_c)), so that a rare label
         (closing the hand happens a few times per episode) wins where its own density is high. A dict w:

@@ -32,7 +32,8 @@ from functools import cached_property
 import numpy as np
 
 from pistam.artifacts import read_npz, save_npz_atomic
-from pistam.config import ENCODINGS, Config
+from pistam.config import Config
+from pistam.config_checks import ENCODINGS
 from pistam.models.encoding import bernoulli_log_likelihood, bernoulli_log_p, split
 from pistam.models.mixture import _Prepared, fit_mixtures, mixture_log_density, prepare_mixtures, standardisation
 from pistam.uct.legal import REASON_AFFORDANCE, REASON_ALL, REASON_RANDOM

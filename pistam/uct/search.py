@@ -45,7 +45,8 @@ from typing import Protocol
 
 import numpy as np
 
-from pistam.config import BACKUPS, VALUES, Config
+from pistam.config import Config
+from pistam.config_checks import BACKUPS, VALUES
 from pistam.seeds import search_rng
 from pistam.uct.legal import REASON_NAMES, LegalSetLike
 from pistam.uct.similarity import validate_rho, validate_scale
