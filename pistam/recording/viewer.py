@@ -19,6 +19,8 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -39,36 +41,46 @@ def _free_port() -> int:
 
 
 @contextlib.contextmanager
-def headless_viewer(*, window: str = WINDOW, timeout: float = 60.0) -> Iterator:
-    """A connected ``ViewerClient`` of a new headless viewer (``window`` as WIDTHxHEIGHT)."""
+def headless_viewer(*, window: str = WINDOW, timeout: float = 60.0, settle: float = 2.0) -> Iterator:
+    """A connected ``ViewerClient`` of a new headless viewer (``window`` as WIDTHxHEIGHT). The viewer must answer
+    within ``timeout`` seconds and still be running ``settle`` seconds later: without a usable renderer it
+    answers first and exits a moment after, and that is a ``ViewerUnavailable`` too, not a viewer."""
     import rerun.experimental as rre
 
     port = _free_port()
     command = [sys.executable, "-m", "rerun", "--headless", "--port", str(port), "--window-size", window]
+    log = tempfile.TemporaryFile()  # a file, not a pipe: a viewer that logs much never blocks on it
     # its own process group: ``python -m rerun`` starts the viewer binary as a child, and both must stop
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
     try:
-        deadline = time.monotonic() + timeout
-        while True:
+        deadline, answered = time.monotonic() + timeout, None
+        while answered is None or time.monotonic() < answered + settle:
             if process.poll() is not None:
-                error = process.stderr.read().decode(errors="replace")[-800:]
-                raise ViewerUnavailable(f"the headless Rerun viewer exited ({process.returncode}): {error}")
+                raise ViewerUnavailable(f"the headless Rerun viewer exited ({process.returncode}): {_last_words(log)}")
             try:
                 client = rre.ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
                 client.get_state()
-                break
+                answered = time.monotonic() if answered is None else answered
             except Exception as error:  # not listening yet
-                if time.monotonic() > deadline:
+                if answered is None and time.monotonic() > deadline:
                     message = f"the headless Rerun viewer did not answer in {timeout:.0f} s: {error}"
                     raise ViewerUnavailable(message) from None
-                time.sleep(0.25)
+            time.sleep(0.25)
         yield client
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(process.pid, signal.SIGKILL)
         process.wait(timeout=30)
-        process.stderr.close()
+        log.close()
         _wait_closed(port, timeout=30.0)  # the viewer binary (a child) dies a moment after its parent
+
+
+def _last_words(log) -> str:
+    """The viewer's own message from its log: the panic line when it panicked, else the log's end."""
+    log.seek(0)
+    text = log.read().decode(errors="replace")
+    panics = [line.strip() for line in text.splitlines() if "panicked at" in line]
+    return panics[-1] if panics else text[-800:]
 
 
 def _wait_closed(port: int, *, timeout: float) -> None:
@@ -124,13 +136,34 @@ def _send(client, path: Path) -> dict[str, tuple[int, int]]:
     return ranges
 
 
+def _sent(client, path: Path, timeout: float) -> dict[str, tuple[int, int]]:
+    """``_send`` with a deadline: the Rerun calls that send wait on the viewer, and a viewer that has died
+    would keep them waiting for ever; after ``timeout`` seconds this raises a TimeoutError instead."""
+    result: list = []
+
+    def work() -> None:
+        try:
+            result.append(_send(client, path))
+        except BaseException as error:  # handed to the caller's thread
+            result.append(error)
+
+    thread = threading.Thread(target=work, name="send-recording", daemon=True)
+    thread.start()
+    thread.join(timeout)
+    if not result:
+        raise TimeoutError(f"the viewer had not taken {path} in {timeout:.0f} s (has it exited?)")
+    if isinstance(result[0], BaseException):
+        raise result[0]
+    return result[0]
+
+
 def open_settled(client, path: str | Path, *, timeout: float = 300.0, quiet: float = 2.0):
     """Send the recording ``path`` to the viewer and return the viewer's state once it holds the whole recording
     (every timeline's range as in the file, nothing loading) and the views' reports are unchanged for ``quiet``
     seconds; a TimeoutError (one line: what had arrived) after ``timeout`` seconds."""
     path = check_recording(path)
     deadline = time.monotonic() + timeout
-    expected = _send(client, path.resolve())
+    expected = _sent(client, path.resolve(), timeout)
     last, since, arrived = None, time.monotonic(), {}
     while time.monotonic() < deadline:
         try:
