@@ -36,6 +36,15 @@ def code_version() -> tuple[str, bool]:
     return head.stdout.strip(), bool(status.stdout.strip())
 
 
+def development_seeds(seeds: str, trials: int) -> str:
+    """A study's seeds line for development training ``seeds`` (as typed, comma-separated) and ``trials`` trials
+    from the development trial seeds (``Config.trial_seed``)."""
+    from pistam.config import Config
+
+    first = f"{Config().trial_seed:,}".replace(",", " ")
+    return f"development training seeds {seeds}, {trials} trials from Δ seed {first} on"
+
+
 def table_file(study: str, name: str) -> str:
     """The file name of a study's table: ``<study>.csv`` for its ``main`` table, ``<study>.<name>.csv`` otherwise."""
     return f"{study}.csv" if name == "main" else f"{study}.{name}.csv"

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import save  # the same folder
+from _table import development_seeds, save  # the same folder
 
 from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
@@ -108,7 +108,7 @@ def main() -> None:
     out["controller"] = out["controller"].str.split("/").str[0]
     print(out.to_string(index=False))
     if args.save:
-        seeds_text = f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on"
+        seeds_text = development_seeds(args.seeds, args.trials)
         save("latency-compensation", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
              seeds=seeds_text)  # fmt: skip
 

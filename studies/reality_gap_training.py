@@ -17,7 +17,7 @@ import argparse
 import time
 
 import pandas as pd
-from _table import save  # the same folder
+from _table import development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import conditions_table, heldout
@@ -75,7 +75,7 @@ def main() -> None:
         print(rows.to_string(index=False), flush=True)
     out = pd.concat(frames, ignore_index=True)
     if args.save:
-        seeds_text = f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on"
+        seeds_text = development_seeds(args.seeds, args.trials)
         save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
              table=args.table, seeds=seeds_text)  # fmt: skip
 

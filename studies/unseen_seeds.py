@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import save  # the same folder
+from _table import development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import headline, heldout
@@ -90,7 +90,7 @@ def main() -> None:
     out = pd.DataFrame(rows)
     print(out.to_string(index=False))
     if args.save:
-        seeds_text = f"development training seeds {args.seeds}, {args.trials} trials from Δ seed 10 000 on"
+        seeds_text = development_seeds(args.seeds, args.trials)
         save("unseen_seeds", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
              seeds=seeds_text)  # fmt: skip
 
