@@ -138,7 +138,8 @@ def _send(client, path: Path) -> dict[str, tuple[int, int]]:
 
 def _sent(client, path: Path, timeout: float) -> dict[str, tuple[int, int]]:
     """``_send`` with a deadline: the Rerun calls that send wait on the viewer, and a viewer that has died
-    would keep them waiting for ever; after ``timeout`` seconds this raises a TimeoutError instead."""
+    would keep them waiting for ever; after ``timeout`` seconds this raises a TimeoutError instead. A daemon thread
+    of its own, not a ``concurrent.futures`` pool, whose threads the interpreter joins at exit, hung or not."""
     result: list = []
 
     def work() -> None:
