@@ -67,7 +67,8 @@ def conditions(
 
 
 _DELTAS: dict[tuple[int, float, float, int], np.ndarray] = {}
-"""``measure_deltas`` per world (``Config.world``), measured once per process."""
+"""``measure_deltas`` per world (``Config.world``), measured once per process and read-only (as
+``heatmaps.config_world_gains``' cache): every compensator of the process shares it."""
 
 
 def _deltas(config: Config) -> np.ndarray:
@@ -75,9 +76,11 @@ def _deltas(config: Config) -> np.ndarray:
     if config.world not in _DELTAS:
         env = config.make_env()
         try:
-            _DELTAS[config.world] = measure_deltas(env, odometry_rng())
+            deltas = measure_deltas(env, odometry_rng())
         finally:
             env.close()
+        deltas.setflags(write=False)
+        _DELTAS[config.world] = deltas
     return _DELTAS[config.world]
 
 
