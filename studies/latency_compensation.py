@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import development_seeds, save  # the same folder
+from _table import GMM_POLICY, development_seeds, save  # the same folder
 
 from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
@@ -73,7 +73,7 @@ def measure(seeds: list[int], trials: int) -> list[tuple]:
     rows = []
     for seed in seeds:
         start = time.perf_counter()
-        config = Config(seed=seed, record=False)
+        config = Config(**GMM_POLICY, seed=seed, record=False)
         policy = run(config, "pistam", progress=False, workers=1).policy
         controllers = {"pistam π_3": greedy(policy), "scripted": scripted_action}
         rows += trial_rows(config, seed, controllers, trials)

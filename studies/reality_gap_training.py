@@ -1,11 +1,11 @@
 """Which training closes the reality gap? π-STAM trained with each lever of issue 31, on development seeds.
 
-Each variant is ``Config()`` with one setting changed (or all of them): DART-style noise in the roll-ins
-(``rollin_noise``), randomised worlds per roll-in (``rollin_world``), noisy copies of π's pairs
-(``augment_noise``) and latency pairs (``augment_latency``). Every variant trains π-STAM on the development
-training seeds and runs its π_N from the development trial seeds (``Config.trial_seed`` + k) clean, under each
-factor alone at its realistic level and under all of them together (``pistam.experiments.heldout``). The held-out
-seeds are not touched here: the default is chosen on these numbers, and reported on those.
+Each variant is ``Config()`` with the GMM π (``_table.GMM_POLICY``) and one setting changed (or all of them): DART-style
+noise in the roll-ins (``rollin_noise``), randomised worlds per roll-in (``rollin_world``), noisy copies of π's pairs
+(``augment_noise``) and latency pairs (``augment_latency``). Every variant trains π-STAM on the development training
+seeds and runs its π_N from the development trial seeds (``Config.trial_seed`` + k) clean, under each factor alone at
+its realistic level and under all of them together (``pistam.experiments.heldout``). The held-out seeds are not touched
+here: the default is chosen on these numbers, and reported on those.
 
     python studies/reality_gap_training.py [--seeds 0,1] [--trials 20] [--variants default,augment_noise] [--save]
         [--table NAME]   # a table beside the main one (variants added later)
@@ -17,7 +17,7 @@ import argparse
 import time
 
 import pandas as pd
-from _table import development_seeds, save  # the same folder
+from _table import GMM_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import conditions_table, heldout
@@ -47,7 +47,7 @@ VARIANTS = {
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
     "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
 }
-"""Each variant's changes to ``Config()``."""
+"""Each variant's changes to ``Config(**GMM_POLICY)``."""
 
 
 def main() -> None:
@@ -63,7 +63,7 @@ def main() -> None:
     seeds = tuple(int(s) for s in args.seeds.split(","))
     frames = []
     for name in args.variants.split(","):
-        config = Config(**VARIANTS[name])
+        config = Config(**{**GMM_POLICY, **VARIANTS[name]})
         start = time.perf_counter()
         table, _ = heldout(config, seeds, algorithms=("pistam",), trials=args.trials,
                                     trial_seed=config.trial_seed, workers=args.workers,

@@ -1,11 +1,12 @@
 """Which setting lets π-STAM complete the handover on training seeds it was not tuned on? Clean trials only.
 
-The defaults were chosen on training seed 0 (and 0–5 for a few fields); on other seeds π-STAM's π_3 completes
-fewer handovers. Each variant is ``Config()`` with a few fields changed; it trains π-STAM on development training
-seeds other than 0 and runs its π_N from the development trial seeds (``Config.trial_seed`` + k), without
-perturbations (``pistam.experiments.heldout``). The held-out seeds are not touched here.
+The defaults were chosen on training seed 0 (and 0–5 for a few fields); on other seeds π-STAM's π_3 completes fewer
+handovers. Each variant is ``Config()`` with the GMM π (``_table.GMM_POLICY``) and a few fields changed; it trains
+π-STAM on development training seeds other than 0 and runs its π_N from the development trial seeds
+(``Config.trial_seed`` + k), without perturbations (``pistam.experiments.heldout``). The held-out seeds are not touched
+here.
 
-    python studies/unseen_seeds.py [--seeds 1,2,3,4,5] [--trials 20] [--variants default,balanced] [--save]
+    python studies/unseen_seeds.py [--seeds 1,2,3,4,5] [--trials 20] [--variants gmm,balanced] [--save]
         [--out DIR]     # each variant's tables under DIR/<variant>; a variant whose tables are there already,
                         # made by the same config, seeds and trials, is read back instead of run again
 """
@@ -18,7 +19,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import development_seeds, save  # the same folder
+from _table import GMM_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import headline, heldout
@@ -35,12 +36,13 @@ CONCLUSION = (
 )
 CAPTION = "π-STAM's π_3 of each variant, clean: IQM [95 % stratified-bootstrap CI], mean, handovers, per seed"
 VARIANTS = {
-    "default": {},
+    "gmm": {},
     "balanced": {"class_weight": "balanced"},
     "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
     "delta_near": {"policy_data": "delta_near"},
+    "hgb_inactive_legal": {"policy": "hist_gradient_boosting", "mirror": "theta", "epsilon_inactive": 1.0},
 }
-"""Each variant's changes to ``Config()``."""
+"""Each variant's changes to ``Config(**GMM_POLICY)``."""
 
 
 def _reused(folder: Path, config: Config, seeds: tuple[int, ...], trials: int) -> pd.DataFrame | None:
@@ -78,7 +80,7 @@ def main() -> None:
     seeds = tuple(int(s) for s in args.seeds.split(","))
     rows = []
     for name in args.variants.split(","):
-        config = Config(**VARIANTS[name])
+        config = Config(**{**GMM_POLICY, **VARIANTS[name]})
         start = time.perf_counter()
         folder = None if args.out is None else Path(args.out) / name
         tables = None if folder is None else _reused(folder, config, seeds, args.trials)
