@@ -30,9 +30,10 @@ QUESTION = ("Which setting makes π-STAM's π_3 complete ≥ 80 % of the clean h
             "on development training seeds other than seed 0?")  # fmt: skip
 CONCLUSION = (
     "None of them. Gradient boosting (θ on the mirror images, π on D alone) lifts the reward, its interval clear of"
-    " the GMM's, at the GMM's handover rate; learning π from the near roll-ins lifts the IQM a little and completes"
-    " fewer handovers; balanced label weights lower both. Every variant completes fewer than four handovers in five"
-    " on most of the seeds, and the rate swings from seed to seed."
+    " the GMM's, at the GMM's handover rate; making the actions θ has no mixture for always legal on top of it"
+    " completes a few more handovers at a lower mean and expands more states per search; learning π from the near"
+    " roll-ins lifts the IQM a little and completes fewer handovers; balanced label weights lower both. With every"
+    " variant the rate swings from seed to seed."
 )
 CAPTION = "π-STAM's π_3 of each variant, clean: IQM [95 % stratified-bootstrap CI], mean, handovers, per seed"
 VARIANTS = {
