@@ -28,12 +28,16 @@ OWNED = (
     "iterations.parquet",
     "ladder.parquet",
     "heatmap_statements.parquet",
+    "reality_gap.parquet",
+    "reality_gap.png",
     "figures",
     "pistam",
     "baseline",
     "recordings",
 )
-"""What a run writes directly under its folder: what ``overwrite`` removes (nothing else is touched)."""
+"""What a run writes directly under its folder, and what ``pistam evaluate --suite reality-gap`` writes there by
+default: what ``overwrite`` removes (nothing else is touched), so that no table of an earlier run is left beside
+the new one."""
 STATUSES = ("running", "interrupted", "failed", "complete")
 """A run's states: under way (or killed), stopped on request, ended by an error, done."""
 
