@@ -42,6 +42,8 @@ VARIANTS = {
     "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
     "delta_near": {"policy_data": "delta_near"},
     "hgb_inactive_legal": {"policy": "hist_gradient_boosting", "mirror": "theta", "epsilon_inactive": 1.0},
+    "hgb_shrinkage_2": {"policy": "hist_gradient_boosting", "mirror": "theta", "theta_shrinkage": 2.0},
+    "hgb_top_8": {"policy": "hist_gradient_boosting", "mirror": "theta", "afforded_top": 8},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
