@@ -40,12 +40,12 @@ QUESTION = (
     "Why does π-STAM's π_N close the hand next to the ball less often than the baseline's, with the same classifier?"
 )
 CONCLUSION = (
-    "Because its searches could not close it. At the states of D where a close completes the handover, the baseline"
-    " labels most with a close and π-STAM a minority; π-STAM labels a close almost wherever θ_{i-1} affords it and"
-    " seldom elsewhere, and θ_{i-1} affords it at few of them: θ_1 has no mixture for either close (no search of"
-    " iteration 1 reached the ball with the partner looking) and θ_2 ranks the nearer hand's close below the"
-    " afforded set at most. π_N learns that majority, and at trial states where closing would complete the handover"
-    " it moves the arm instead."
+    "Because its searches seldom could. At the searched states where a close could complete the handover, the"
+    " baseline labels most with a close and π-STAM a minority; π-STAM labels a close almost wherever θ_{i-1} affords"
+    " it and seldom elsewhere, and θ_{i-1} affords it at few of them: no state searched in iteration 1 is one of"
+    " them, so θ_1 has no mixture for either close, and θ_2 ranks the nearer hand's close below the afforded set at"
+    " most. π_N learns that majority: at trial states where closing would complete the handover, the baseline's"
+    " π_N closes at most and π-STAM's at a minority, moving the arm instead."
 )
 CAPTION = "Searched pairs where a close completes the handover, per algorithm and iteration, and their labels"
 TRIALS_CAPTION = "π_N's trials: states where closing the nearer hand completes the handover, and what π_N does there"
