@@ -154,7 +154,7 @@ def main() -> None:
             trained(config, algorithm, folder, args.workers)
             labels += label_rows(config, folder, algorithm)
             trials.append(trial_row(config, folder, algorithm, args.trials))
-    labels, trials = pd.DataFrame(labels), pd.DataFrame(trials)
+    labels, trials = pd.DataFrame(labels).convert_dtypes(), pd.DataFrame(trials)  # the baseline's θ columns: <NA>
     print(labels.to_string(index=False), trials.to_string(index=False), sep="\n\n")
     if args.save:
         seeds = development_seeds(args.seeds, args.trials)
