@@ -1,8 +1,8 @@
 """Why does π-STAM's π_N close the hand less often than the baseline's, with the same classifier?
 
 Clean handovers are where π-STAM trails the baseline on the held-out seeds, and its failed trials end with a hand
-next to the ball, open. This trains both algorithms on development training seeds (``Config()``, ``Config.seed``
-changed) and measures two things:
+next to the ball, open. This trains both algorithms with the gradient-boosting π (``BOOSTING``) on development
+training seeds and measures two things:
 
 - ``labels``: the searched pairs of D at states where closing a hand could complete the handover (a grasp point
   within ``GRASP_RADIUS`` of the ball, both hands open, the partner looking), per algorithm and iteration: how many
@@ -49,6 +49,9 @@ CONCLUSION = (
 )
 CAPTION = "Searched pairs where a close completes the handover, per algorithm and iteration, and their labels"
 TRIALS_CAPTION = "π_N's trials: states where closing the nearer hand completes the handover, and what π_N does there"
+BOOSTING = {"policy": "hist_gradient_boosting", "mirror": "theta"}
+"""The π both algorithms are trained with here: gradient boosting (θ on the mirror images, π on D alone), the
+classifier with the highest reward on the held-out seeds, where π-STAM's handovers trail the baseline's most."""
 CLOSE = {"l": ACTIONS.index(next(a for a in ACTIONS if a.name == "LH-C")),
          "r": ACTIONS.index(next(a for a in ACTIONS if a.name == "RH-C"))}  # fmt: skip
 """The close action of each hand."""
@@ -147,7 +150,7 @@ def main() -> None:
     args = parser.parse_args()
     labels, trials = [], []
     for seed in (int(s) for s in args.seeds.split(",")):
-        config = Config(seed=seed, record=False)
+        config = Config(**BOOSTING, seed=seed, record=False)
         folder = Path(args.runs) / f"seed{seed}"
         folder.mkdir(parents=True, exist_ok=True)
         for algorithm in ("pistam", "baseline"):
