@@ -31,11 +31,14 @@ TABLE_FIELDS = ("name", "file", "caption", "command", "code_version", "dirty", "
 
 
 def code_version() -> tuple[str, bool]:
-    """``(short commit of HEAD, whether the working tree differs from it)`` of the repository."""
+    """``(short commit of HEAD, whether the working tree differs from it)`` of the repository; the studies' own
+    tables and pages do not count, so that a study saving a second table is not marked as changed code."""
     head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True)
+    outputs = [f":(exclude){DATA.relative_to(ROOT).as_posix()}", f":(exclude){PAGES.relative_to(ROOT).as_posix()}"]
     status = subprocess.run(
-        ["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True, text=True, check=True
-    )
+        ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", *outputs],
+        cwd=ROOT, capture_output=True, text=True, check=True,
+    )  # fmt: skip
     return head.stdout.strip(), bool(status.stdout.strip())
 
 

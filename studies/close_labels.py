@@ -47,7 +47,7 @@ CONCLUSION = (
     " most. π_N learns that majority: at trial states where closing would complete the handover, the baseline's"
     " π_N closes at most and π-STAM's at a minority, moving the arm instead."
 )
-CAPTION = "Searched pairs where a close completes the handover, per algorithm and iteration, and their labels"
+CAPTION = "Searched pairs where a close could complete the handover, per algorithm and iteration, and their labels"
 TRIALS_CAPTION = "π_N's trials: states where closing the nearer hand completes the handover, and what π_N does there"
 BOOSTING = {"policy": "hist_gradient_boosting", "mirror": "theta"}
 """The π both algorithms are trained with here: gradient boosting (θ on the mirror images, π on D alone), the

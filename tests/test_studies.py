@@ -133,3 +133,25 @@ def test_every_moved_script_answers_help():
         assert run.returncode == 0, (script, err)
         assert out.startswith("usage: "), script
         assert not (ROOT / "benchmarks" / f"{script}.py").exists()
+
+
+def test_code_version_counts_changed_code_but_not_the_studies_own_tables_and_pages(tmp_path, monkeypatch):
+    import _table
+
+    repo = tmp_path / "repo"
+    for path in ("data/studies/s.csv", "docs/studies/s.md", "studies/s.py"):
+        (repo / path).parent.mkdir(parents=True, exist_ok=True)
+        (repo / path).write_text("first\n")
+    git = ["git", "-c", "user.email=t@t", "-c", "user.name=t", "-C", str(repo)]
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    subprocess.run([*git, "add", "."], check=True)
+    subprocess.run([*git, "commit", "-qm", "first"], check=True)
+    monkeypatch.setattr(_table, "ROOT", repo)
+    monkeypatch.setattr(_table, "DATA", repo / "data" / "studies")
+    monkeypatch.setattr(_table, "PAGES", repo / "docs" / "studies")
+    assert _table.code_version()[1] is False
+    (repo / "data/studies/s.csv").write_text("a table saved\n")
+    (repo / "docs/studies/s.md").write_text("its page\n")
+    assert _table.code_version()[1] is False
+    (repo / "studies/s.py").write_text("changed code\n")
+    assert _table.code_version()[1] is True
