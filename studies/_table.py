@@ -23,6 +23,8 @@ PAGES = ROOT / "docs" / "studies"
 GMM_POLICY = {"policy": "gmm", "mirror": "both"}
 """The GMM π, θ and π both on the mirror images (the default run's): the base the development studies' variants
 change, written out so that each variant trains what its table was measured with whatever the defaults become."""
+BOOSTING_POLICY = {"policy": "hist_gradient_boosting", "mirror": "theta"}
+"""The gradient-boosting π, θ alone on the mirror images (π on D alone): the classifier variants of those studies."""
 META_FIELDS = ("study", "kind", "title", "question", "command", "code_version", "dirty", "seeds", "date", "conclusion")
 """Every metadata file has these keys (its first measured table's command, version, seeds and date stand for the
 study)."""

@@ -1,7 +1,8 @@
 """Why does π-STAM's π_N close the hand less often than the baseline's, with the same classifier?
 
-Clean handovers are where π-STAM trails the baseline on the held-out seeds, and its failed trials end with a hand
-next to the ball, open. This trains both algorithms with the gradient-boosting π (``BOOSTING``) on development
+Clean handovers are where π-STAM trails the baseline on the held-out seeds, and its failed trials end with a hand next
+to the ball, open. This trains both algorithms with the gradient-boosting π (``_table.BOOSTING_POLICY``: the classifier
+with the highest reward on the held-out seeds, where π-STAM's handovers trail the baseline's most) on development
 training seeds and measures two things:
 
 - ``labels``: the searched pairs of D at states where closing a hand could complete the handover (a grasp point
@@ -22,13 +23,13 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from _table import development_seeds, save  # the same folder
+from _table import BOOSTING_POLICY, development_seeds, save  # the same folder
 
 from pistam.algorithm.evaluate import greedy
 from pistam.algorithm.loop import run
 from pistam.algorithm.results import read_iterations
 from pistam.config import Config
-from pistam.env.actions import ACTIONS
+from pistam.env.actions import action_index
 from pistam.env.features import FEATURE_INDEX, FEATURE_NAMES
 from pistam.env.reward import GRASP_RADIUS
 from pistam.experiments.runfolder import config_hash
@@ -49,11 +50,7 @@ CONCLUSION = (
 )
 CAPTION = "Searched pairs where a close could complete the handover, per algorithm and iteration, and their labels"
 TRIALS_CAPTION = "π_N's trials: states where closing the nearer hand completes the handover, and what π_N does there"
-BOOSTING = {"policy": "hist_gradient_boosting", "mirror": "theta"}
-"""The π both algorithms are trained with here: gradient boosting (θ on the mirror images, π on D alone), the
-classifier with the highest reward on the held-out seeds, where π-STAM's handovers trail the baseline's most."""
-CLOSE = {"l": ACTIONS.index(next(a for a in ACTIONS if a.name == "LH-C")),
-         "r": ACTIONS.index(next(a for a in ACTIONS if a.name == "RH-C"))}  # fmt: skip
+CLOSE = {"l": action_index("LH-C"), "r": action_index("RH-C")}
 """The close action of each hand."""
 
 
@@ -150,7 +147,7 @@ def main() -> None:
     args = parser.parse_args()
     labels, trials = [], []
     for seed in (int(s) for s in args.seeds.split(",")):
-        config = Config(**BOOSTING, seed=seed, record=False)
+        config = Config(**BOOSTING_POLICY, seed=seed, record=False)
         folder = Path(args.runs) / f"seed{seed}"
         folder.mkdir(parents=True, exist_ok=True)
         for algorithm in ("pistam", "baseline"):

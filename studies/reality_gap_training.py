@@ -17,7 +17,7 @@ import argparse
 import time
 
 import pandas as pd
-from _table import GMM_POLICY, development_seeds, save  # the same folder
+from _table import BOOSTING_POLICY, GMM_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import conditions_table, heldout
@@ -45,7 +45,7 @@ VARIANTS = {
     "rollin_world": {"rollin_world": "randomised"},
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
-    "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
+    "hist_gradient_boosting": BOOSTING_POLICY,
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 

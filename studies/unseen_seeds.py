@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import GMM_POLICY, development_seeds, save  # the same folder
+from _table import BOOSTING_POLICY, GMM_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import headline, heldout
@@ -39,11 +39,11 @@ CAPTION = "π-STAM's π_3 of each variant, clean: IQM [95 % stratified-bootstrap
 VARIANTS = {
     "gmm": {},
     "balanced": {"class_weight": "balanced"},
-    "hist_gradient_boosting": {"policy": "hist_gradient_boosting", "mirror": "theta"},
+    "hist_gradient_boosting": BOOSTING_POLICY,
     "delta_near": {"policy_data": "delta_near"},
-    "hgb_inactive_legal": {"policy": "hist_gradient_boosting", "mirror": "theta", "epsilon_inactive": 1.0},
-    "hgb_shrinkage_2": {"policy": "hist_gradient_boosting", "mirror": "theta", "theta_shrinkage": 2.0},
-    "hgb_top_8": {"policy": "hist_gradient_boosting", "mirror": "theta", "afforded_top": 8},
+    "hgb_inactive_legal": {**BOOSTING_POLICY, "epsilon_inactive": 1.0},
+    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},
+    "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
