@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint docs heldout heldout-boosting
+.PHONY: reproduce test lint docs heldout heldout-gmm
 reproduce: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam reproduce --overwrite
 
@@ -16,10 +16,9 @@ test: $(STAMP)
 heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
-# The same with a gradient-boosting π (θ on the mirror images, π on D alone), into data/heldout-hist_gradient_boosting/.
-heldout-boosting: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy hist_gradient_boosting --mirror theta \
-		--out data/heldout-hist_gradient_boosting
+# The same with the GMM π (θ and π on the mirror images), into data/heldout-gmm/.
+heldout-gmm: $(STAMP)
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --out data/heldout-gmm
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

@@ -10,9 +10,8 @@ files is left as it is):
   config hash (from the run's ``run.json``). Written into README.md and docs/results.md.
 - ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
-  the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_boosting``:
-  the same from ``data/heldout-hist_gradient_boosting/`` (``make heldout-boosting``: π a gradient-boosting
-  classifier).
+  the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_gmm``:
+  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π).
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -39,10 +38,9 @@ RUN = Path("data/runs/reproduce")
 HELDOUT = ROOT / "data" / "heldout"
 HELDOUT_BLOCKS = {
     "heldout": (HELDOUT, "`make heldout` (`pistam heldout --out data/heldout`)"),
-    "heldout_boosting": (
-        ROOT / "data" / "heldout-hist_gradient_boosting",
-        "`make heldout-boosting` (`pistam heldout --policy hist_gradient_boosting --mirror theta "
-        "--out data/heldout-hist_gradient_boosting`)",
+    "heldout_gmm": (
+        ROOT / "data" / "heldout-gmm",
+        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --out data/heldout-gmm`)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
@@ -140,7 +138,7 @@ def deviations_block(relative_to: str) -> str:
 
 
 def render(
-    run: Path | None, commit: str | None, heldout_commit: str | None = None, boosting_commit: str | None = None
+    run: Path | None, commit: str | None, heldout_commit: str | None = None, gmm_commit: str | None = None
 ) -> dict[Path, str]:
     """The files as they should read: each existing file with its blocks regenerated.
 
@@ -170,7 +168,7 @@ def render(
                 folder, command = HELDOUT_BLOCKS[name]
                 if not (folder / "heldout.json").exists():
                     continue
-                given = heldout_commit if name == "heldout" else boosting_commit
+                given = heldout_commit if name == "heldout" else gmm_commit
                 rev = given or recorded_commit(block(text, name)) or head_commit()
                 body = heldout_block(folder, rev, conditions=path == RESULTS, command=command)
                 text = replace_block(text, name, body)
@@ -186,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, default=ROOT / RUN, help="the reproduce run folder (data/runs/reproduce)")
     parser.add_argument("--commit", help="the commit that made the run (default: git's HEAD)")
     parser.add_argument("--heldout-commit", help="the commit that wrote data/heldout/ (default: the block's)")
-    parser.add_argument("--boosting-commit", help="the commit that wrote data/heldout-hist_gradient_boosting/")
+    parser.add_argument("--gmm-commit", help="the commit that wrote data/heldout-gmm/ (default: the block's)")
     parser.add_argument("--check", action="store_true", help="write nothing; exit 1 if a block is out of date")
     args = parser.parse_args(argv)
     run = args.run.resolve()
@@ -194,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{run}: no run.json (run `make reproduce` first); the report blocks are left as they are")
     commit = args.commit or (None if args.check else head_commit())
     stale = []
-    for path, text in render(run, commit, args.heldout_commit, args.boosting_commit).items():
+    for path, text in render(run, commit, args.heldout_commit, args.gmm_commit).items():
         if path.read_text() != text:
             stale.append(path)
             if not args.check:

@@ -107,7 +107,7 @@ class Config:
     """The V of Eq. 1: "average" (the mean of an edge's back-ups, UCT as usual) or "best" (the best back-up
     through the edge: the simulator is deterministic given its snapshot, so the best window found is what the
     real steps get). Paper: "average". Study: docs/studies/search-budget.md."""
-    policy: str = "gmm"
+    policy: str = "hist_gradient_boosting"
     """The classifier π_i (Sec. IV: "a (generic) classifier"): "gmm" (GMM classification on the handover
     encoding, ``pistam.models.policy``), "gmm-raw" (the GMM on the raw features) or a scikit-learn classifier:
     "random_forest", "hist_gradient_boosting". Paper: "gmm-raw". Study: docs/studies/policy-classifier.md."""
@@ -122,7 +122,7 @@ class Config:
     """What θ_i (Eq. 3) is fitted on: "all" of D, or "searched" (only the UCT-labelled pairs once there are
     any; a prior D0, ``prior`` "eye_contact" or "demonstrations", stays in θ's data either way).
     Paper: "all". Study: docs/studies/theta-data.md."""
-    mirror: str = "both"
+    mirror: str = "theta"
     """Which models also learn from the mirror image of every pair of D (``pistam.env.mirror``): "none",
     "policy" (π_i), "theta" (θ_i) or "both". The world is left–right symmetric, so a mirrored pair is as true
     a label; D itself is unchanged. Paper: "none". Study: docs/studies/mirror.md."""

@@ -54,7 +54,7 @@ SETTINGS: dict[str, Setting] = {
     "prior": Setting("random"),
     "backup": Setting("final", "search-budget", "final rewards tie every order of a window's actions"),
     "value": Setting("average", "search-budget", "the simulator is deterministic: the best window is exact"),
-    "policy": Setting("gmm-raw", "policy-classifier", "raw bits make near-delta Gaussians"),
+    "policy": Setting("gmm-raw", "policy-classifier", "trees follow the search's thresholds; Gaussians blur them"),
     "class_weight": Setting("none", "policy-classifier"),
     "policy_data": Setting("all", "policy-data", "D0's random labels sit where every trial starts"),
     "theta_data": Setting("all", "theta-data", "D0's random labels make every action afforded at Δ"),

@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "studies"
 PAGES = ROOT / "docs" / "studies"
 GMM_POLICY = {"policy": "gmm", "mirror": "both"}
-"""The GMM π, θ and π both on the mirror images (the default run's): the base the development studies' variants
-change, written out so that each variant trains what its table was measured with whatever the defaults become."""
+"""The GMM π, θ and π both on the mirror images: the base the development studies' variants change (the default π is
+gradient boosting, θ alone on the mirror images), so that each variant trains what its table was measured with."""
 BOOSTING_POLICY = {"policy": "hist_gradient_boosting", "mirror": "theta"}
 """The gradient-boosting π, θ alone on the mirror images (π on D alone): the classifier variants of those studies."""
 META_FIELDS = ("study", "kind", "title", "question", "command", "code_version", "dirty", "seeds", "date", "conclusion")

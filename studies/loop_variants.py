@@ -1,9 +1,10 @@
 """Algorithm 1 under named settings, side by side: reward, handovers and expansions per iteration.
 
-Each variant is the default ``Config`` with a few fields changed (``VARIANTS``, or ``--set k=v,...`` for one
-more); each runs π-STAM and the baseline (no recordings, figures or ladder) in its own process, under
-``--out/<variant>/``, and the table of every variant's ``iterations.parquet`` is printed and written to
-``--out/variants.parquet``. The numbers quoted in the README come from this script.
+Each variant is ``Config`` with the GMM π (``_table.GMM_POLICY``, the π these variants were measured with) and a
+few fields changed (``VARIANTS``, or ``--set k=v,...`` for one more); "default" is ``Config()`` itself. Each runs
+π-STAM and the baseline (no recordings, figures or ladder) in its own process, under ``--out/<variant>/``, and the
+table of every variant's ``iterations.parquet`` is printed and written to ``--out/variants.parquet``. The numbers
+quoted in the README come from this script.
 
     python studies/loop_variants.py --variants default,paper --workers 2 [--seeds 0,1,2] [--out data/runs/variants]
 """
@@ -15,6 +16,7 @@ import json
 from pathlib import Path
 
 import pandas as pd
+from _table import BOOSTING_POLICY, GMM_POLICY  # the same folder
 from joblib import Parallel, delayed
 
 from pistam.config import Config, deviations
@@ -34,7 +36,8 @@ PAPER = {row.field: getattr(Config.paper(), row.field) for row in deviations()}
 """Every paper-literal choice at once: the fields where ``Config.paper()`` departs from ``Config()``."""
 
 VARIANTS: dict[str, dict] = {
-    "default": {},
+    "default": BOOSTING_POLICY,
+    "gmm": {},
     "paper": PAPER,
     "ml-theta": dict(theta_shrinkage=0.0),
     "ml-theta-inactive-hgb": dict(theta_shrinkage=0.0, epsilon_inactive=1.0, policy="hist_gradient_boosting"),
@@ -120,14 +123,15 @@ VARIANTS: dict[str, dict] = {
     "long-rollins": dict(**NO_WIDE, rollins=3, rollin_steps=60),
     "long-rollins-rf": dict(**NO_WIDE, rollins=3, rollin_steps=60, policy="random_forest"),
 }
-"""The settings compared; "paper" is every paper-literal choice at once (the README's previous results)."""
+"""The settings compared, each the changes to ``Config(**GMM_POLICY)``; "paper" is every paper-literal choice at
+once (the README's previous results)."""
 
 
 def run_variant(
     name: str, overrides: dict, out: Path, algorithms: tuple[str, ...], seed: int, workers: int | None = None
 ) -> pd.DataFrame:
     """One variant with one seed, its searches on ``workers`` processes (None: every core)."""
-    config = Config(record=False, algorithms=algorithms, seed=seed).replace(**overrides)
+    config = Config(**GMM_POLICY, record=False, algorithms=algorithms, seed=seed).replace(**overrides)
     folder = out / (name if seed == 0 else f"{name}-seed{seed}")
     experiment = reproduce(config, folder, figures=False, progress=False, ladder=False, overwrite=True, workers=workers)
     trials = experiment.tables["trials"].groupby(["algorithm", "iteration"])["success"].sum().rename("handovers")

@@ -57,6 +57,6 @@ def test_a_run_and_its_ladder_on_a_local_cluster_equal_the_run_in_one_process(cl
         b,
         (tmp_path / "rec-one", tmp_path / "rec-dask"),
         tables=("trials", "searches", "iterations", "ladder"),
-        same_bytes=("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet", "ladder.parquet"),
+        same_bytes=("dataset.parquet", "theta.npz", "policy.npz", "policy.skops", "trials.parquet", "ladder.parquet"),
         n_files=2 * 3 * 4 + 2,  # 2 algorithms × 3 iterations × dataset, θ, π, trial rows; trials, ladder
     )

@@ -5,19 +5,25 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from run_comparison import assert_same_policy
 
 from pistam.algorithm.events import Observer
 from pistam.algorithm.loop import WALL_CLOCK_COLUMNS, run
 from pistam.cli import main
 from pistam.config import Config
 from pistam.env import FEATURE_NAMES, FEATURE_SCALE
-from pistam.models.policy import GMMPolicy
+from pistam.models.policy import load
 from pistam.models.sta import Theta, log_affordances
 from pistam.uct.similarity import near_mask
 
 TRIAL_COLUMNS = {"algorithm", "iteration", "trial", "seed", "mean_reward", "success"}
 SEARCH_COLUMNS = {"algorithm", "iteration", "t", "expanded_affordance", "expanded_random", "expanded_all",
                   "rollout_steps", "seconds"}  # fmt: skip
+
+
+def _policy_name(config):
+    """The file an iteration's π is saved in: GMMs as plain arrays, scikit-learn classifiers with skops."""
+    return "policy.npz" if config.policy.startswith("gmm") else "policy.skops"
 
 
 def _quick(tmp_path, name, *extra):
@@ -78,7 +84,7 @@ def test_artifacts_load_without_pickle_and_datasets_have_no_conflicting_duplicat
         for i in range(config.iterations + 1):
             folder = out / algorithm / f"iteration_{i:02d}"
             theta = Theta.load(folder / "theta.npz")
-            policy = GMMPolicy.load(folder / "policy.npz")
+            policy = load(folder / _policy_name(config))
             dataset = pd.read_parquet(folder / "dataset.parquet")
             assert theta.n_actions == 27 and len(theta.feature_names) == len(FEATURE_NAMES)
             x = dataset[list(FEATURE_NAMES)].to_numpy()
@@ -100,7 +106,10 @@ def test_same_seed_gives_identical_datasets_theta_and_tables(runs):
     for folder in sorted(p.relative_to(a) for p in a.glob("*/iteration_*")):
         pd.testing.assert_frame_equal(pd.read_parquet(a / folder / "dataset.parquet"),
                                       pd.read_parquet(b / folder / "dataset.parquet"))  # fmt: skip
-        for name in ("theta.npz", "policy.npz"):
+        if (a / folder / "policy.skops").exists():
+            assert_same_policy(a / folder / "policy.skops", b / folder / "policy.skops")
+        npz = ["theta.npz"] + (["policy.npz"] if (a / folder / "policy.npz").exists() else [])
+        for name in npz:
             with np.load(a / folder / name, allow_pickle=False) as x, np.load(b / folder / name) as y:
                 assert set(x.files) == set(y.files)
                 for key in x.files:
@@ -190,8 +199,8 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
     _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact", mirror="policy"), 1)
     assert theta_prior.n_samples[:3].tolist() == [30, 40, 20]  # a prior D0 stays in θ
-    plain, _ = fit_models(frame, Config(mirror="none"), 1)  # labels 0 and 1 are mirror images
-    balanced, _ = fit_models(frame, Config(class_weight="balanced", mirror="none"), 1)
+    plain, _ = fit_models(frame, Config(policy="gmm", mirror="none"), 1)  # labels 0 and 1 are mirror images
+    balanced, _ = fit_models(frame, Config(policy="gmm", class_weight="balanced", mirror="none"), 1)
     np.testing.assert_allclose(np.exp(plain.class_log_prior_), [40 / 60, 20 / 60])
     np.testing.assert_allclose(np.exp(balanced.class_log_prior_), [0.5, 0.5])
     forest, _ = fit_models(frame, Config(class_weight="balanced", policy="random_forest"), 1)
@@ -212,12 +221,10 @@ def test_every_rollin_searches_its_steps_and_each_search_has_its_own_seed():
 @pytest.mark.parametrize("policy", ["gmm-raw", "random_forest"])
 def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
     from pistam.algorithm.loop import run
-    from pistam.models.policy import load
 
     config = Config.quick(iterations=1, record=False, algorithms=("pistam",), policy=policy)
     result = run(config, "pistam", out_dir=tmp_path, progress=False)
-    name = "policy.npz" if policy.startswith("gmm") else "policy.skops"
-    loaded = load(tmp_path / "pistam" / "iteration_01" / name)
+    loaded = load(tmp_path / "pistam" / "iteration_01" / _policy_name(config))
     x = result.dataset.loc[:, list(FEATURE_NAMES)].to_numpy()
     assert np.array_equal(loaded.predict(x), result.policy.predict(x))
 
@@ -618,20 +625,27 @@ def test_rollins_near_start_the_last_wide_rollins_near_the_ball():
 
 
 def test_every_named_variant_of_the_loop_benchmark_is_a_valid_config():
-    """``studies/loop_variants.py`` runs each named variant as the defaults with a few fields changed; a
+    """``studies/loop_variants.py`` runs each named variant as the GMM defaults with a few fields changed; a
     default that makes one of them invalid (e.g. fewer roll-ins than ``rollins_wide``) must be caught here."""
     import importlib.util
+    import sys
     from pathlib import Path
 
-    path = Path(__file__).parents[1] / "studies" / "loop_variants.py"
-    spec = importlib.util.spec_from_file_location("loop_variants", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    assert {"default", "paper", "previous-default", "near-4-both"} <= set(module.VARIANTS)
+    studies = Path(__file__).parents[1] / "studies"
+    sys.path.insert(0, str(studies))  # loop_variants imports _table from its own folder
+    try:
+        spec = importlib.util.spec_from_file_location("loop_variants", studies / "loop_variants.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(studies))
+    assert {"default", "gmm", "paper", "previous-default", "near-4-both"} <= set(module.VARIANTS)
+    base = Config(**module.GMM_POLICY)
     for name, overrides in module.VARIANTS.items():
-        config = Config(record=False).replace(**overrides)
+        config = base.replace(record=False, **overrides)
         assert all(getattr(config, k) == v for k, v in overrides.items()), name
-    assert Config().replace(**module.VARIANTS["near-4-both"]) == Config()  # the defaults, named
-    assert Config().replace(**module.VARIANTS["paper"]) == Config.paper()  # the paper preset, every field
-    previous = Config().replace(**module.VARIANTS["previous-default"])
+    assert base.replace(**module.VARIANTS["default"]) == Config()  # the defaults, named
+    assert base.replace(**module.VARIANTS["near-4-both"]) == base  # the GMM defaults, named
+    assert base.replace(**module.VARIANTS["paper"]) == Config.paper()  # the paper preset, every field
+    previous = base.replace(**module.VARIANTS["previous-default"])
     assert (previous.rollins, previous.rollins_wide, previous.rollins_near, previous.mirror) == (12, 6, 0, "policy")

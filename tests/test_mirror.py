@@ -145,7 +145,7 @@ def test_the_cli_mirror_flag_sets_config_mirror(capsys):
     parser = build_parser()
     assert _config(parser.parse_args(["reproduce", "--mirror", "policy"])).mirror == "policy"
     assert _config(parser.parse_args(["train", "--quick", "--mirror", "theta"])).mirror == "theta"
-    assert _config(parser.parse_args(["reproduce"])).mirror == Config().mirror == "both"
+    assert _config(parser.parse_args(["reproduce"])).mirror == Config().mirror == "theta"
     assert _config(parser.parse_args(["reproduce", "--rollins-near", "0"])).rollins_near == 0
     assert _config(parser.parse_args(["reproduce"])).rollins_near == Config().rollins_near == 4
     with pytest.raises(SystemExit):

@@ -67,7 +67,7 @@ def test_a_run_on_two_workers_equals_the_run_in_one_process(tmp_path):
         b,
         (tmp_path / "rec-one", tmp_path / "rec-two"),
         tables=("trials", "searches", "iterations"),
-        same_bytes=("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet"),  # no wall-clock columns
+        same_bytes=("dataset.parquet", "theta.npz", "policy.npz", "policy.skops", "trials.parquet"),  # no wall clock
         n_files=2 * 3 * 4 + 1,  # 2 algorithms × 3 iterations × dataset, θ, π, trial rows; all trials
     )
 

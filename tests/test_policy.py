@@ -220,7 +220,7 @@ def test_default_and_given_parameters_are_kept():
         class_weight=config.class_weight,
         random_state=None,
     )
-    assert config.policy == "gmm" and config.class_weight == "none"
+    assert config.policy == "hist_gradient_boosting" and config.class_weight == "none"
     policy = _gmm(class_weight="balanced", random_state=4)
     assert (policy.class_weight, policy.random_state) == ("balanced", 4)
 
@@ -229,7 +229,9 @@ def test_make_policy_passes_its_parameters_on():
     from pistam.models.policy import make_policy
 
     config = Config()
-    assert make_policy().get_params() == make_policy(config.policy).get_params()
+    default, named = make_policy(), make_policy(config.policy)
+    assert [type(step) for _, step in default.steps] == [type(step) for _, step in named.steps]
+    assert default.named_steps["classify"].get_params() == named.named_steps["classify"].get_params()
     assert make_policy("gmm", k_max=3).get_params() == dict(
         k_max=3, reg_covar=1e-2, min_samples_per_component=8, encoding="handover", class_weight="none", random_state=0
     )

@@ -30,7 +30,10 @@ STEPS = 30
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("reality_gap") / "run"
-    reproduce(Config.quick(record=False), out, figures=False, progress=False, ladder=False, workers=1)
+    # the GMM π: gradient boosting, the default, predicts its class prior everywhere on a quick run's few pairs, and
+    # a π that ignores what it sees would hide a factor that changes nothing
+    config = Config.quick(record=False, policy="gmm", mirror="both")
+    reproduce(config, out, figures=False, progress=False, ladder=False, workers=1)
     return out
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from run_comparison import assert_same_policy
 
 from pistam.algorithm.loop import WALL_CLOCK_COLUMNS
 from pistam.config import Config
@@ -32,8 +33,10 @@ ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", 
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **ONE_THREAD}
 SMALL = dict(iterations=2, rollin_steps=1, trials=1, trial_steps=5, k_max=1, policy_k_max=1, d0_per_action=2, d0_walk=0)
 """The smallest run with two algorithms, iterations 0–2 and recordings (``Config.quick`` made smaller)."""
-ARTIFACTS = ("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet", "searches.parquet", "summary.parquet")
-"""What an iteration writes before ``run.json`` records it, in order (``pistam.algorithm.results``)."""
+ARTIFACTS = ("dataset.parquet", "theta.npz", "policy.npz", "policy.skops", "trials.parquet", "searches.parquet",
+             "summary.parquet")  # fmt: skip
+"""What an iteration writes before ``run.json`` records it, in order (``pistam.algorithm.results``; π is a
+``policy.npz`` or a ``policy.skops``, ``pistam.models.policy.policy_file``)."""
 
 
 def _arguments(config: Path) -> list[str]:
@@ -146,7 +149,12 @@ def _differences(a: Path, b: Path) -> list[str]:
                     for f in (a, b))  # fmt: skip
             if not x.equals(y):
                 found.append(f"table {name}")
-        elif not name.endswith((".parquet", MANIFEST)) and ta[name] != tb[name]:
+        elif name.endswith(".skops") and ta[name] != tb[name]:
+            try:
+                assert_same_policy(a / "run" / name, b / "run" / name)
+            except AssertionError:
+                found.append(f"policy {name}")
+        elif not name.endswith((".parquet", ".skops", MANIFEST)) and ta[name] != tb[name]:
             found.append(f"file {name}")
     ma, mb = _manifest(a / "run"), _manifest(b / "run")
     if (mb.get("status"), mb.get("completed")) != ("complete", ma.get("completed")):

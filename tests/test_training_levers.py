@@ -153,7 +153,7 @@ def test_noisy_copies_add_the_realistic_noise_to_the_continuous_features_alone()
 
 def test_augment_noise_and_latency_change_pi_and_leave_theta_alone(nominal):
     dataset = nominal[0].dataset
-    config = Config.quick(rollins=2, rollin_steps=4, iterations=1)
+    config = Config.quick(rollins=2, rollin_steps=4, iterations=1, policy="gmm")  # gradient boosting: constant here
     policy, theta = fit_models(dataset, config, 1)
     states = dataset.loc[:, FEATURES].to_numpy()
     for changes in ({"augment_noise": 2}, {"augment_latency": 1}):

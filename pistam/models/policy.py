@@ -7,8 +7,8 @@ class priors; ``predict_proba = softmax(log prior + log p(x | y))``.
 With ``encoding="handover"`` the policy first maps the raw state to ``pistam.models.encoding``'s continuous
 features and bits, and models each bit with a Bernoulli factor per class (Laplace-smoothed) next to the
 mixture of the continuous part: ``p(x | y) = GMM_y(c) · Π_j Bern(b_j; p_yj)``. ``encoding="raw"`` is the
-paper-literal GMM over every raw feature. The parameters default to the default run's (``DEFAULTS``: the
-"gmm" policy of ``Config()``).
+paper-literal GMM over every raw feature. The parameters default to the default run's GMM settings (``DEFAULTS``:
+``Config()``'s ``policy_k_max`` and ``policy_reg_covar``).
 
 Sec. IV calls the policy "a (generic) classifier": ``make_policy`` also builds scikit-learn classifiers
 behind the same encoding, saved with ``skops.io`` (no pickle); ``load`` reads either kind back.
@@ -92,7 +92,7 @@ class GMMPolicy(ClassifierMixin, BaseEstimator):
         k_max=DEFAULTS.policy_k_max,
         reg_covar=DEFAULTS.policy_reg_covar,
         min_samples_per_component=8,
-        encoding=GMM_ENCODINGS[DEFAULTS.policy],
+        encoding=GMM_ENCODINGS["gmm"],
         class_weight=DEFAULTS.class_weight,
         random_state=None,
     ):
