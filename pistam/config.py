@@ -193,7 +193,7 @@ class Config:
     Study: docs/studies/policy-classifier.md."""
     reg_covar: float = 1e-2
     """Covariance regularisation of θ's Gaussians (Eq. 3), in standardised feature units. Paper: silent."""
-    theta_shrinkage: float = 10.0
+    theta_shrinkage: float = 2.0
     """κ, pseudo-samples of unit variance that pull each of θ's Gaussians towards the data's own spread,
     Σ ← (N Σ + κ I) / (N + κ) in standardised units (0: maximum likelihood, Eq. 3); θ_0 of a prior D0 stays
     Eq. 3's fit. Paper: 0.0. Study: docs/studies/theta-shrinkage.md."""

@@ -20,11 +20,15 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "studies"
 PAGES = ROOT / "docs" / "studies"
-GMM_POLICY = {"policy": "gmm", "mirror": "both"}
-"""The GMM π, θ and π both on the mirror images: the base the development studies' variants change (the default π is
-gradient boosting, θ alone on the mirror images), so that each variant trains what its table was measured with."""
-BOOSTING_POLICY = {"policy": "hist_gradient_boosting", "mirror": "theta"}
-"""The gradient-boosting π, θ alone on the mirror images (π on D alone): the classifier variants of those studies."""
+STUDIED = {"theta_shrinkage": 10.0}
+"""Defaults the development studies were measured with that have changed since (κ is 2 by default)."""
+GMM_POLICY = {"policy": "gmm", "mirror": "both", **STUDIED}
+"""The GMM π, θ and π both on the mirror images, κ = 10: the base the development studies' variants change (the
+default π is gradient boosting, θ alone on the mirror images), so that each variant trains what its table was
+measured with."""
+BOOSTING_POLICY = {"policy": "hist_gradient_boosting", "mirror": "theta", **STUDIED}
+"""The gradient-boosting π, θ alone on the mirror images (π on D alone), κ = 10: the classifier variants of those
+studies."""
 META_FIELDS = ("study", "kind", "title", "question", "command", "code_version", "dirty", "seeds", "date", "conclusion")
 """Every metadata file has these keys (its first measured table's command, version, seeds and date stand for the
 study)."""

@@ -16,7 +16,7 @@ import json
 from pathlib import Path
 
 import pandas as pd
-from _table import BOOSTING_POLICY, GMM_POLICY  # the same folder
+from _table import GMM_POLICY  # the same folder
 from joblib import Parallel, delayed
 
 from pistam.config import Config, deviations
@@ -36,7 +36,7 @@ PAPER = {row.field: getattr(Config.paper(), row.field) for row in deviations()}
 """Every paper-literal choice at once: the fields where ``Config.paper()`` departs from ``Config()``."""
 
 VARIANTS: dict[str, dict] = {
-    "default": BOOSTING_POLICY,
+    "default": {name: getattr(Config(), name) for name in GMM_POLICY},
     "gmm": {},
     "paper": PAPER,
     "ml-theta": dict(theta_shrinkage=0.0),
