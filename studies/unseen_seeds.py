@@ -29,11 +29,12 @@ TITLE = "Handovers on unseen training seeds"
 QUESTION = ("Which setting makes π-STAM's π_3 complete ≥ 80 % of the clean handovers, at a mean reward ≥ 0.75, "
             "on development training seeds other than seed 0?")  # fmt: skip
 CONCLUSION = (
-    "None of them. Gradient boosting (θ on the mirror images, π on D alone) lifts the reward, its interval clear of"
-    " the GMM's, at the GMM's handover rate; making the actions θ has no mixture for always legal on top of it"
-    " completes a few more handovers at a lower mean and expands more states per search; learning π from the near"
-    " roll-ins lifts the IQM a little and completes fewer handovers; balanced label weights lower both. With every"
-    " variant the rate swings from seed to seed."
+    "One of them: gradient boosting (θ on the mirror images, π on D alone) with θ's shrinkage κ = 2 instead of 10"
+    " meets both at the same expansions, its interval clear of the GMM's; with κ = 10 gradient boosting lifts the"
+    " reward at the GMM's handover rate. Making the actions θ has no mixture for always legal completes a few more"
+    " handovers than κ = 10 at a lower mean and expands more states per search; eight afforded actions instead of"
+    " six expand more and complete fewer; learning π from the near roll-ins lifts the IQM a little and completes"
+    " fewer handovers; balanced label weights lower both. With every variant the rate swings from seed to seed."
 )
 CAPTION = "π-STAM's π_3 of each variant, clean: IQM [95 % stratified-bootstrap CI], mean, handovers, per seed"
 VARIANTS = {
@@ -42,7 +43,7 @@ VARIANTS = {
     "hist_gradient_boosting": BOOSTING_POLICY,
     "delta_near": {"policy_data": "delta_near"},
     "hgb_inactive_legal": {**BOOSTING_POLICY, "epsilon_inactive": 1.0},
-    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},
+    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
