@@ -16,9 +16,9 @@ test: $(STAMP)
 heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
-# The same with the GMM π (θ and π on the mirror images), into data/heldout-gmm/.
+# The same with the GMM π (θ and π on the mirror images, κ = 10 as it was measured with), into data/heldout-gmm/.
 heldout-gmm: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --out data/heldout-gmm
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --out data/heldout-gmm
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

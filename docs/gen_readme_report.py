@@ -40,7 +40,7 @@ HELDOUT_BLOCKS = {
     "heldout": (HELDOUT, "`make heldout` (`pistam heldout --out data/heldout`)"),
     "heldout_gmm": (
         ROOT / "data" / "heldout-gmm",
-        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --out data/heldout-gmm`)",
+        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --out data/heldout-gmm`)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""

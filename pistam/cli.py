@@ -162,6 +162,12 @@ def _add_heldout(sub, presets) -> None:
     ho.add_argument("--config", help="a config JSON file (see pistam/config.py) instead of a preset")
     ho.add_argument("--policy", choices=POLICIES, help="the classifier π (default: the base config's)")
     ho.add_argument("--mirror", choices=MIRRORS, help="which models also learn D's mirror image")
+    ho.add_argument(
+        "--theta-shrinkage",
+        type=float,
+        metavar="K",
+        help="pseudo-samples pulling θ's Gaussians to unit variance (default: the base config's)",
+    )
     ho.add_argument("--latency-compensation", choices=LATENCY_COMPENSATIONS,
                     help="how π meets late observations (pistam.env.odometry)")  # fmt: skip
     ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
