@@ -11,7 +11,8 @@ files is left as it is):
 - ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
   the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_gmm``:
-  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π).
+  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π), and ``heldout_kappa10`` (docs/results.md
+  alone) from ``data/heldout-kappa10/`` (gradient boosting with θ's κ = 10, the default before κ = 2).
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -41,6 +42,10 @@ HELDOUT_BLOCKS = {
     "heldout_gmm": (
         ROOT / "data" / "heldout-gmm",
         "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --out data/heldout-gmm`)",
+    ),
+    "heldout_kappa10": (
+        ROOT / "data" / "heldout-kappa10",
+        "`pistam heldout --theta-shrinkage 10 --out data/heldout-kappa10` (gradient boosting, θ's κ = 10)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
@@ -168,7 +173,7 @@ def render(
                 folder, command = HELDOUT_BLOCKS[name]
                 if not (folder / "heldout.json").exists():
                     continue
-                given = heldout_commit if name == "heldout" else gmm_commit
+                given = {"heldout": heldout_commit, "heldout_gmm": gmm_commit}.get(name)
                 rev = given or recorded_commit(block(text, name)) or head_commit()
                 body = heldout_block(folder, rev, conditions=path == RESULTS, command=command)
                 text = replace_block(text, name, body)
