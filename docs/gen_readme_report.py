@@ -49,6 +49,8 @@ HELDOUT_BLOCKS = {
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
+README_HELDOUT = ("heldout", "heldout_gmm")
+"""The held-out blocks README.md shows (docs/results.md shows every one)."""
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"
 DEVIATIONS = ROOT / "docs" / "deviations.md"
@@ -152,7 +154,7 @@ def render(
     """
     wanted = {}
     files = (
-        (README, ("report", *HELDOUT_BLOCKS, "deviations")),
+        (README, ("report", *README_HELDOUT, "deviations")),
         (RESULTS, ("report", *HELDOUT_BLOCKS)),
         (DEVIATIONS, ("deviations",)),
     )

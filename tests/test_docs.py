@@ -119,7 +119,8 @@ def test_the_heldout_blocks_are_what_the_generator_writes_from_their_tables(name
     folder, command = gen.HELDOUT_BLOCKS[name]
     if not (folder / "heldout.json").exists():
         pytest.skip(f"no held-out tables in {folder}")
-    for path, conditions in ((README, False), (ROOT / "docs" / "results.md", True)):
+    shown = ((README, False),) if name in gen.README_HELDOUT else ()
+    for path, conditions in (*shown, (ROOT / "docs" / "results.md", True)):
         text = path.read_text()
         commit = gen.recorded_commit(gen.block(text, name))
         assert commit, f"{path.name}: the {name} block names no commit"
