@@ -45,6 +45,7 @@ VARIANTS = {
     "hgb_inactive_legal": {**BOOSTING_POLICY, "epsilon_inactive": 1.0},
     "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
+    "hgb_shrinkage_1": {**BOOSTING_POLICY, "theta_shrinkage": 1.0},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
