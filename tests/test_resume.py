@@ -31,8 +31,11 @@ from pistam.recording.observer import read_entities
 
 ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
 ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **ONE_THREAD}
-SMALL = dict(iterations=2, rollin_steps=1, trials=1, trial_steps=5, k_max=1, policy_k_max=1, d0_per_action=2, d0_walk=0)
-"""The smallest run with two algorithms, iterations 0–2 and recordings (``Config.quick`` made smaller)."""
+SMALL = dict(iterations=2, rollin_steps=1, trials=1, trial_steps=5, k_max=1, policy_k_max=1, d0_per_action=2, d0_walk=0,
+             policy="gmm")  # fmt: skip
+"""The smallest run with two algorithms, iterations 0–2 and recordings (``Config.quick`` made smaller), with the GMM
+π: its ``policy.npz`` compares byte for byte, where each of the many resumed runs' ``policy.skops`` would have to be
+loaded and compared by its probabilities (six per instant, the suite's slowest step)."""
 ARTIFACTS = ("dataset.parquet", "theta.npz", "policy.npz", "policy.skops", "trials.parquet", "searches.parquet",
              "summary.parquet")  # fmt: skip
 """What an iteration writes before ``run.json`` records it, in order (``pistam.algorithm.results``; π is a
