@@ -30,7 +30,7 @@ QUESTION = ("Which setting makes π-STAM's π_3 complete ≥ 80 % of the clean h
             "on development training seeds other than seed 0?")  # fmt: skip
 CONCLUSION = (
     "Two of them: gradient boosting (θ on the mirror images, π on D alone) with θ's shrinkage κ = 2 or 1 instead of"
-    " 10 meets both at the same expansions, κ = 1 with the most handovers on every seed but one, their intervals"
+    " 10 meets both at the same expansions, κ = 1 with the most handovers of any variant, their intervals"
     " clear of the GMM's; with κ = 10 gradient boosting lifts the"
     " reward at the GMM's handover rate. Making the actions θ has no mixture for always legal completes a few more"
     " handovers than κ = 10 at a lower mean and expands more states per search; eight afforded actions instead of"
