@@ -22,7 +22,6 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from run_comparison import assert_same_policy
 
 from pistam.algorithm.loop import WALL_CLOCK_COLUMNS
 from pistam.config import Config
@@ -36,10 +35,8 @@ SMALL = dict(iterations=2, rollin_steps=1, trials=1, trial_steps=5, k_max=1, pol
 """The smallest run with two algorithms, iterations 0–2 and recordings (``Config.quick`` made smaller), with the GMM
 π: its ``policy.npz`` compares byte for byte, where each of the many resumed runs' ``policy.skops`` would have to be
 loaded and compared by its probabilities (six per instant, the suite's slowest step)."""
-ARTIFACTS = ("dataset.parquet", "theta.npz", "policy.npz", "policy.skops", "trials.parquet", "searches.parquet",
-             "summary.parquet")  # fmt: skip
-"""What an iteration writes before ``run.json`` records it, in order (``pistam.algorithm.results``; π is a
-``policy.npz`` or a ``policy.skops``, ``pistam.models.policy.policy_file``)."""
+ARTIFACTS = ("dataset.parquet", "theta.npz", "policy.npz", "trials.parquet", "searches.parquet", "summary.parquet")
+"""What an iteration writes before ``run.json`` records it, in order (``pistam.algorithm.results``)."""
 
 
 def _arguments(config: Path) -> list[str]:
@@ -152,12 +149,7 @@ def _differences(a: Path, b: Path) -> list[str]:
                     for f in (a, b))  # fmt: skip
             if not x.equals(y):
                 found.append(f"table {name}")
-        elif name.endswith(".skops") and ta[name] != tb[name]:
-            try:
-                assert_same_policy(a / "run" / name, b / "run" / name)
-            except AssertionError:
-                found.append(f"policy {name}")
-        elif not name.endswith((".parquet", ".skops", MANIFEST)) and ta[name] != tb[name]:
+        elif not name.endswith((".parquet", MANIFEST)) and ta[name] != tb[name]:
             found.append(f"file {name}")
     ma, mb = _manifest(a / "run"), _manifest(b / "run")
     if (mb.get("status"), mb.get("completed")) != ("complete", ma.get("completed")):
