@@ -1,4 +1,4 @@
-"""Which training closes the reality gap? π-STAM trained with each lever of issue 31, on development seeds.
+"""Which training closes the reality gap? π-STAM trained with each robustness lever, on development seeds.
 
 Each variant is ``Config()`` with the GMM π (``_table.GMM_POLICY``) and one setting changed (or all of them): DART-style
 noise in the roll-ins (``rollin_noise``), randomised worlds per roll-in (``rollin_world``), noisy copies of π's pairs
@@ -46,6 +46,9 @@ VARIANTS = {
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
     "hist_gradient_boosting": BOOSTING_POLICY,
+    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
+    "hgb_partner": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "rollin_world": "partner"},
+    "hgb_policy_all": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "policy_data": "all"},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
