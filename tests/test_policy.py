@@ -5,7 +5,7 @@ import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from pistam.config import Config
-from pistam.models.policy import GMMPolicy
+from pistam.models.policy import POLICY_FILES, GMMPolicy, saved_policy
 
 RAW = dict(k_max=3, encoding="raw")
 """The GMM on every input feature with up to three components per class: what these tests fit on small
@@ -454,3 +454,13 @@ def test_load_checks_the_encoded_width_and_names_the_file_kind(tmp_path):
         GMMPolicy.load(path)
     with pytest.raises(ValueError, match="is not a pistam policy file: it does not exist"):
         GMMPolicy.load(tmp_path / "absent.npz")
+
+
+def test_saved_policy_is_the_folder_s_one_policy_file_or_none(tmp_path):
+    assert saved_policy(tmp_path) is None
+    (tmp_path / "theta.npz").write_bytes(b"")  # θ is not a policy
+    assert saved_policy(tmp_path) is None
+    for name in reversed(POLICY_FILES):
+        (tmp_path / name).write_bytes(b"")
+        assert saved_policy(tmp_path) == tmp_path / name
+    assert POLICY_FILES == ("policy.npz", "policy.skops")

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from pistam import artifacts
-from pistam.models.policy import load, policy_file, save
+from pistam.models.policy import POLICY_FILES, load, policy_file, save, saved_policy
 from pistam.models.sta import Theta
 
 if TYPE_CHECKING:
@@ -178,12 +178,12 @@ def read_iterations(folder: Path, completed: int):
     """What ``write_iteration`` wrote for iterations 0…completed−1 of one algorithm under ``folder``: the last
     one's dataset, policy and θ, and every iteration's table rows concatenated (name → frame)."""
     last = folder / f"iteration_{completed - 1:02d}"
-    policies = [p for p in (last / "policy.npz", last / "policy.skops") if p.exists()]
-    if not policies:
-        raise ValueError(f"{last} holds no saved policy (policy.npz or policy.skops); the run cannot resume")
+    policy = saved_policy(last)
+    if policy is None:
+        raise ValueError(f"{last} holds no saved policy ({' or '.join(POLICY_FILES)}); the run cannot resume")
     tables = {}
     for name in ITERATION_TABLES:
         frames = [pd.read_parquet(folder / f"iteration_{i:02d}" / f"{name}.parquet") for i in range(completed)]
         frames = [f for f in frames if len(f)]
         tables[name] = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    return pd.read_parquet(last / "dataset.parquet"), load(policies[0]), Theta.load(last / "theta.npz"), tables
+    return pd.read_parquet(last / "dataset.parquet"), load(policy), Theta.load(last / "theta.npz"), tables

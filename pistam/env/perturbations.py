@@ -1,4 +1,4 @@
-"""Perturbations of the handover world: what a real NAO meets that the simulator does not (issue 31).
+"""Perturbations of the handover world: what a real NAO meets that the simulator does not.
 
 A ``Perturbation`` is data: one field per factor, 0 = off, validated on construction. ``PerturbedEnv`` applies
 one to a ``HandoverEnv`` as a Gymnasium wrapper; with every factor off it is the env itself, bit for bit.

@@ -30,7 +30,7 @@ from pistam.config import Config
 from pistam.env import N_ACTIONS, NULL_ACTION
 from pistam.env.scripted import scripted_action
 from pistam.env.simulator import HandoverSimulator
-from pistam.models.policy import load
+from pistam.models.policy import load, saved_policy
 from pistam.models.sta import Theta
 from pistam.parallel import engine
 from pistam.seeds import ladder_rng
@@ -130,9 +130,9 @@ def saved_policies(run_dir: str | Path) -> list[tuple[str, int, Path]]:
     """(algorithm, iteration, policy file) of every π_i saved under a run folder, in order."""
     found = []
     for folder in sorted(Path(run_dir).glob("*/iteration_*")):
-        files = [p for p in (folder / "policy.npz", folder / "policy.skops") if p.exists()]
-        if files:
-            found.append((folder.parent.name, int(folder.name.split("_")[1]), files[0]))
+        policy = saved_policy(folder)
+        if policy is not None:
+            found.append((folder.parent.name, int(folder.name.split("_")[1]), policy))
     return found
 
 

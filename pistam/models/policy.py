@@ -356,9 +356,18 @@ def save(policy, path: str | os.PathLike) -> None:
         sio.dump(policy, tmp)
 
 
+POLICY_FILES = ("policy.npz", "policy.skops")
+"""The names an iteration folder's π is saved under: the GMM's plain arrays, any other classifier's skops file."""
+
+
 def policy_file(policy) -> str:
     """The file name ``save`` should get for ``policy``."""
-    return "policy.npz" if isinstance(policy, GMMPolicy) else "policy.skops"
+    return POLICY_FILES[0] if isinstance(policy, GMMPolicy) else POLICY_FILES[1]
+
+
+def saved_policy(folder: str | os.PathLike) -> Path | None:
+    """The π saved in an iteration ``folder`` (one of ``POLICY_FILES``), or None if it holds none."""
+    return next((p for p in (Path(folder) / name for name in POLICY_FILES) if p.exists()), None)
 
 
 def load(path: str | os.PathLike):
