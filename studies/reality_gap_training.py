@@ -49,6 +49,7 @@ VARIANTS = {
     "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
     "hgb_partner": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "rollin_world": "partner"},
     "hgb_policy_all": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "policy_data": "all"},
+    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
