@@ -161,8 +161,13 @@ class Config:
     """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is),
     "randomised" (masses, actuators, friction, the partner and the start drawn at their realistic levels of
     ``pistam.env.perturbations.LEVELS``: domain randomisation, Tobin et al. 2017) or "partner" (the partner's
-    factors alone: the ball's height, inattention, drift); a search keeps its roll-in's world throughout.
-    Needs ``rollin_expert`` > 0. Paper: "nominal". Study: docs/studies/reality_gap_training.md."""
+    factors alone: the ball's height, inattention, drift) or "ball_height" (the ball's height alone); a search keeps
+    its roll-in's world throughout. Needs ``rollin_expert`` > 0. Paper: "nominal".
+    Study: docs/studies/reality_gap_training.md."""
+    rollin_world_share: float = 1.0
+    """The share of the roll-ins that run in ``rollin_world`` (roll-in k does when ⌊(k + 1) s⌋ > ⌊k s⌋: every
+    other one at 0.5), the rest in the nominal world. Paper: silent (no randomised worlds).
+    Study: docs/studies/reality_gap_training.md."""
     augment_noise: int = 0
     """Copies of each of π's training pairs with the realistic Gaussian sensor noise of
     ``pistam.env.perturbations.LEVELS`` added to its features (``pistam.algorithm.augment``); θ is left as is.

@@ -27,7 +27,7 @@ AFFORDANCES = ("likelihood", "joint")
 EPSILON_SCHEDULES = ("constant", "decay", "all-first")
 MIRRORS = ("none", "theta", "policy", "both")
 ROLLIN_NOISES = ("none", "realistic")
-ROLLIN_WORLDS = ("nominal", "randomised", "partner")
+ROLLIN_WORLDS = ("nominal", "randomised", "partner", "ball_height")
 LATENCY_COMPENSATIONS = ("none", "odometry")
 CHOICES: dict[str, tuple[str, ...]] = {
     "prior": PRIORS,
@@ -74,6 +74,7 @@ INT_BOUNDS: dict[str, tuple[int, int]] = {
 
 FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "rollin_expert": (0.0, 1.0),
+    "rollin_world_share": (0.0, 1.0),
     "epsilon": (0.0, 1.0),
     "exploration": (0.0, 100.0),
     "label_tolerance": (0.0, 1.0),

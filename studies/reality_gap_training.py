@@ -37,6 +37,8 @@ CONCLUSION = (
     " latency-compensation study)."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
+DEFAULT_POLICY = {**BOOSTING_POLICY, "theta_shrinkage": 2.0}
+"""``Config()``'s π and κ, as changes to ``Config(**GMM_POLICY)``."""
 VARIANTS = {
     "default": {},
     "augment_noise": {"augment_noise": 2},
@@ -46,10 +48,13 @@ VARIANTS = {
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
     "hist_gradient_boosting": BOOSTING_POLICY,
-    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
-    "hgb_partner": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "rollin_world": "partner"},
-    "hgb_policy_all": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "policy_data": "all"},
-    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},
+    "hgb_shrinkage_2": DEFAULT_POLICY,  # Config() itself
+    "hgb_partner": {**DEFAULT_POLICY, "rollin_world": "partner"},
+    "hgb_policy_all": {**DEFAULT_POLICY, "policy_data": "all"},
+    "hgb_demonstrations": {**DEFAULT_POLICY, "prior": "demonstrations"},
+    "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
+    "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
+    "hgb_ball_height_half": {**DEFAULT_POLICY, "rollin_world": "ball_height", "rollin_world_share": 0.5},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 

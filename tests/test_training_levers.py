@@ -53,6 +53,11 @@ def test_the_levers_split_the_factors_and_are_off_by_default():
     assert both.active == FACTORS
     partner = rollin_perturbation(Config(rollin_world="partner"))
     assert partner.active == ("ball_height", "inattention", "drift")
+    assert rollin_perturbation(Config(rollin_world="ball_height")).active == ("ball_height",)
+    half = Config(rollin_world="partner", rollin_world_share=0.5)
+    assert [rollin_perturbation(half, k).active for k in range(4)] == [(), partner.active, (), partner.active]
+    quarter = Config(rollin_world="ball_height", rollin_world_share=0.25)
+    assert [k for k in range(8) if rollin_perturbation(quarter, k).active] == [3, 7]
 
 
 def test_a_nominal_rollin_shows_pi_the_state_its_search_starts_from(nominal):

@@ -114,7 +114,7 @@ def guided_rollin(task: SearchTask, k: int) -> list[tuple]:
     π̃ = β π* + (1 − β) π̂). Its own Generator, so the roll-ins run in any order on any worker.
     Returns ``(t, snapshot, s_t, action, reward, search result)`` per step."""
     config, i, policy = task.config, task.iteration, task.policy
-    perturbation = rollin_perturbation(config)
+    perturbation = rollin_perturbation(config, k)
     env = PerturbedEnv(config.make_env(), perturbation) if perturbation.active else search_env(config)
     sim = HandoverSimulator(env.unwrapped)  # the searches see the true state of this roll-in's world
     rng = rollin_rng(config.seed, i, k)
@@ -145,10 +145,25 @@ WORLD = tuple(f for f in FACTORS if f not in SENSING)
 ("partner": ``GROUPS["partner"]`` alone)."""
 
 
-def rollin_perturbation(config: Config) -> Perturbation:
-    """The perturbation of a guided roll-in's world and of π̃'s view of it: the realistic level (``LEVELS``) of
-    ``SENSING`` with ``config.rollin_noise`` and of ``WORLD`` (or the partner's factors) with ``config.rollin_world``;
-    none by default."""
-    world = {"nominal": (), "randomised": WORLD, "partner": GROUPS["partner"]}[config.rollin_world]
+ROLLIN_WORLD_FACTORS = {
+    "nominal": (),
+    "randomised": WORLD,
+    "partner": GROUPS["partner"],
+    "ball_height": ("ball_height",),
+}
+"""The factors each ``Config.rollin_world`` draws per roll-in episode."""
+
+
+def in_rollin_world(config: Config, k: int) -> bool:
+    """Whether roll-in k runs in ``config.rollin_world`` (its share ``rollin_world_share``) rather than nominally."""
+    share = config.rollin_world_share
+    return int((k + 1) * share) > int(k * share)
+
+
+def rollin_perturbation(config: Config, k: int = 0) -> Perturbation:
+    """The perturbation of guided roll-in k's world and of π̃'s view of it: the realistic level (``LEVELS``) of
+    ``SENSING`` with ``config.rollin_noise`` and of ``ROLLIN_WORLD_FACTORS[config.rollin_world]`` when roll-in k is
+    one of the world's share (``in_rollin_world``); none by default."""
+    world = ROLLIN_WORLD_FACTORS[config.rollin_world] if in_rollin_world(config, k) else ()
     factors = (SENSING if config.rollin_noise == "realistic" else ()) + world
     return Perturbation.at("realistic", factors) if factors else Perturbation()
