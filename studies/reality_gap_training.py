@@ -54,7 +54,9 @@ VARIANTS = {
     "hgb_demonstrations": {**DEFAULT_POLICY, "prior": "demonstrations"},
     "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
     "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
-    "hgb_ball_height_half": {**DEFAULT_POLICY, "rollin_world": "ball_height", "rollin_world_share": 0.5},
+    "hgb_demonstrations_partner": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
+    "hgb_demonstrations_partner_half": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner",
+                                        "rollin_world_share": 0.5},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
