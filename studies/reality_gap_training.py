@@ -55,8 +55,12 @@ VARIANTS = {
     "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
     "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
     "hgb_demonstrations_partner": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
-    "hgb_demonstrations_partner_half": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner",
-                                        "rollin_world_share": 0.5},
+    "hgb_demonstrations_partner_half": {
+        **DEFAULT_POLICY,
+        "prior": "demonstrations",
+        "rollin_world": "partner",
+        "rollin_world_share": 0.5,
+    },
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
