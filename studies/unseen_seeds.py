@@ -7,6 +7,7 @@ handovers. Each variant is ``Config()`` with the GMM π (``_table.GMM_POLICY``) 
 here.
 
     python studies/unseen_seeds.py [--seeds 1,2,3,4,5] [--trials 20] [--variants gmm,balanced] [--save]
+        [--table NAME]  # a table beside the main one (variants added later)
         [--out DIR]     # each variant's tables under DIR/<variant>; a variant whose tables are there already,
                         # made by the same config, seeds and trials, is read back instead of run again
 """
@@ -47,6 +48,13 @@ VARIANTS = {
     "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
     "hgb_shrinkage_1": {**BOOSTING_POLICY, "theta_shrinkage": 1.0},
+    "hgb_demonstrations_partner": {
+        **BOOSTING_POLICY,
+        "theta_shrinkage": 2.0,
+        "prior": "demonstrations",
+        "rollin_world": "partner",
+    },
+    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
@@ -82,6 +90,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", help="each variant's tables under OUT/<variant> (and read back from there)")
     parser.add_argument("--save", action="store_true", help="write data/studies/unseen_seeds.*")
+    parser.add_argument("--table", default="main", help="the name of the table --save writes (default main)")
     args = parser.parse_args()
     seeds = tuple(int(s) for s in args.seeds.split(","))
     rows = []
@@ -100,7 +109,7 @@ def main() -> None:
     if args.save:
         seeds_text = development_seeds(args.seeds, args.trials)
         save("unseen_seeds", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
-             seeds=seeds_text)  # fmt: skip
+             table=args.table, seeds=seeds_text)  # fmt: skip
 
 
 if __name__ == "__main__":
