@@ -16,9 +16,10 @@ test: $(STAMP)
 heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
-# The same with the GMM π (θ and π on the mirror images, κ = 10 as it was measured with), into data/heldout-gmm/.
+# The same with the GMM π (θ and π on the mirror images, κ = 10 and a random D0, as it was measured with), into
+# data/heldout-gmm/.
 heldout-gmm: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --out data/heldout-gmm
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --out data/heldout-gmm
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

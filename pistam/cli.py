@@ -153,7 +153,7 @@ def _add_other_commands(sub) -> None:
 
 def _add_heldout(sub, presets) -> None:
     """The parser of heldout."""
-    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES
+    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES, PRIORS
 
     ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
                         "perturbations; IQMs with bootstrap intervals")  # fmt: skip
@@ -170,6 +170,7 @@ def _add_heldout(sub, presets) -> None:
     )
     ho.add_argument("--latency-compensation", choices=LATENCY_COMPENSATIONS,
                     help="how π meets late observations (pistam.env.odometry)")  # fmt: skip
+    ho.add_argument("--prior", choices=PRIORS, help="D0 (default: the base config's)")
     ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
     ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
                     "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip

@@ -96,9 +96,11 @@ class Config:
     d0_walk: int = 12
     """D0 states are Δ starts followed by up to this many random actions, to cover more than Δ itself.
     Paper: silent."""
-    prior: str = "random"
+    prior: str = "demonstrations"
     """D0: "random" (labels uniform), "eye_contact" (only head rotations and null without eye contact) or
-    "demonstrations" (scripted example episodes, which the paper allows as D0). Paper: "random"."""
+    "demonstrations" (scripted example episodes, which the paper allows as D0, Sec. IV: θ_0 then affords each
+    action where the example takes it, the close at the ball among them). Paper: "random".
+    Study: docs/studies/unseen_seeds.md."""
     backup: str = "mean"
     """What UCT backs up (the V of Eq. 1): "final" (the final reward of each simulation) or "mean" (the mean
     reward along the simulation after the edge, so the action that gains first comes first).

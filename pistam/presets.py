@@ -51,7 +51,7 @@ SETTINGS: dict[str, Setting] = {
     "rho": Setting(),
     "d0_per_action": Setting(),
     "d0_walk": Setting(),
-    "prior": Setting("random"),
+    "prior": Setting("random", "unseen_seeds", "no roll-in state of iteration 1 can close: θ_1 has no close"),
     "backup": Setting("final", "search-budget", "final rewards tie every order of a window's actions"),
     "value": Setting("average", "search-budget", "the simulator is deterministic: the best window is exact"),
     "policy": Setting("gmm-raw", "policy-classifier", "trees follow the search's thresholds; Gaussians blur them"),

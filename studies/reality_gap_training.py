@@ -38,7 +38,8 @@ CONCLUSION = (
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 DEFAULT_POLICY = {**BOOSTING_POLICY, "theta_shrinkage": 2.0}
-"""``Config()``'s π and κ, as changes to ``Config(**GMM_POLICY)``."""
+"""``Config()``'s π and κ, as changes to ``Config(**GMM_POLICY)`` (D0 random, as in every variant that does not
+set ``prior``)."""
 VARIANTS = {
     "default": {},
     "augment_noise": {"augment_noise": 2},
@@ -48,10 +49,10 @@ VARIANTS = {
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
     "hist_gradient_boosting": BOOSTING_POLICY,
-    "hgb_shrinkage_2": DEFAULT_POLICY,  # Config() itself
+    "hgb_shrinkage_2": DEFAULT_POLICY,
     "hgb_partner": {**DEFAULT_POLICY, "rollin_world": "partner"},
     "hgb_policy_all": {**DEFAULT_POLICY, "policy_data": "all"},
-    "hgb_demonstrations": {**DEFAULT_POLICY, "prior": "demonstrations"},
+    "hgb_demonstrations": {**DEFAULT_POLICY, "prior": "demonstrations"},  # Config() itself
     "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
     "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
     "hgb_demonstrations_partner": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner"},

@@ -45,7 +45,7 @@ VARIANTS = {
     "hist_gradient_boosting": BOOSTING_POLICY,
     "delta_near": {"policy_data": "delta_near"},
     "hgb_inactive_legal": {**BOOSTING_POLICY, "epsilon_inactive": 1.0},
-    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},  # Config() itself
+    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
     "hgb_shrinkage_1": {**BOOSTING_POLICY, "theta_shrinkage": 1.0},
     "hgb_demonstrations_partner": {
@@ -54,7 +54,7 @@ VARIANTS = {
         "prior": "demonstrations",
         "rollin_world": "partner",
     },
-    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},
+    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},  # Config()
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 

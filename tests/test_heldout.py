@@ -87,9 +87,11 @@ def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):
     assert "--seeds must be comma-separated whole numbers" in capsys.readouterr().err
     other = tmp_path / "other"
     flags = ["--policy", "random_forest", "--mirror", "both", "--latency-compensation", "none"]
-    flags += ["--theta-shrinkage", "10", "--factors", "", "--workers", "1", "--out", str(other)]
+    flags += ["--theta-shrinkage", "10", "--prior", "random", "--factors", "", "--workers", "1", "--out", str(other)]
     assert main(["heldout", "--quick", "--seeds", "3", "--algorithms", "pistam", *flags]) == 0
     written = json.loads((other / "heldout.json").read_text())["config_hash"]
-    named = Config.quick(policy="random_forest", mirror="both", latency_compensation="none", theta_shrinkage=10.0)
+    named = Config.quick(
+        policy="random_forest", mirror="both", latency_compensation="none", theta_shrinkage=10.0, prior="random"
+    )
     assert written == config_hash(named)
     assert written != config_hash(Config.quick())
