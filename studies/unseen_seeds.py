@@ -30,13 +30,15 @@ TITLE = "Handovers on unseen training seeds"
 QUESTION = ("Which setting makes π-STAM's π_3 complete ≥ 80 % of the clean handovers, at a mean reward ≥ 0.75, "
             "on development training seeds other than seed 0?")  # fmt: skip
 CONCLUSION = (
-    "Two of them: gradient boosting (θ on the mirror images, π on D alone) with θ's shrinkage κ = 2 or 1 instead of"
-    " 10 meets both at the same expansions, κ = 1 with the most handovers of any variant, their intervals"
-    " clear of the GMM's; with κ = 10 gradient boosting lifts the"
-    " reward at the GMM's handover rate. Making the actions θ has no mixture for always legal completes a few more"
-    " handovers than κ = 10 at a lower mean and expands more states per search; eight afforded actions instead of"
-    " six expand more and complete fewer; learning π from the near roll-ins lifts the IQM a little and completes"
-    " fewer handovers; balanced label weights lower both. With every variant the rate swings from seed to seed."
+    "Three of them: gradient boosting (θ on the mirror images, π on D alone) with θ's shrinkage κ = 2 or 1 instead of"
+    " 10 meets both at the same expansions, and so do scripted demonstrations as D0 on top of κ = 2, with the"
+    " highest IQM of any variant (the default since); their intervals lie clear of the GMM's. κ = 1 completes the"
+    " most handovers of any variant. With κ = 10 gradient boosting lifts the reward at the GMM's handover rate."
+    " Partner-randomised roll-ins on top of the demonstrations complete fewer handovers. Making the actions θ has no"
+    " mixture for always legal completes a few more handovers than κ = 10 at a lower mean and expands more states"
+    " per search; eight afforded actions instead of six expand more and complete fewer; learning π from the near"
+    " roll-ins lifts the IQM a little and completes fewer handovers; balanced label weights lower both. With every"
+    " variant the rate swings from seed to seed."
 )
 CAPTION = "π-STAM's π_3 of each variant, clean: IQM [95 % stratified-bootstrap CI], mean, handovers, per seed"
 VARIANTS = {
