@@ -12,8 +12,9 @@
 # actions are legal by affordance (0 is Eq. 2 alone), and its ε changes over the iterations
 # (`Config.epsilon_schedule`, `pistam.algorithm.searches.epsilon_at`); ε = 0.3 below is the paper's.
 #
-# θ0 is fitted on random labels and knows nothing of the task; beside it this notebook shows θ_3, the last
-# θ of the default run (`pistam reproduce`, committed as `data/reference/theta_3.npz`).
+# θ0 is fitted on D0: by default the scripted controller's example episodes (`prior = "demonstrations"`; the
+# paper's D0 is random labels, `prior = "random"`, and a θ0 of those knows nothing of the task). Beside it this
+# notebook shows θ_3, the last θ of the default run (`pistam reproduce`, committed as `data/reference/theta_3.npz`).
 
 # %% tags=["parameters"]
 import os
@@ -50,8 +51,11 @@ env = HandoverEnv()
 
 # %% [markdown]
 # ## D0 and θ0 (Eq. 3)
-# D0 is random state–action pairs from Δ (the robot 45–60 cm in front of the ball, then a short random walk);
-# θ0 is fitted on it as Algorithm 1 fits it (`fit_models`, with π0 beside it).
+# D0 is state–action pairs from Δ (the robot 45–60 cm in front of the ball): by default the scripted
+# controller's episodes, one action in a few replaced by a random one so that the states leave its path, each
+# state labelled with the controller's action (`prior = "demonstrations"`); with `prior = "random"` each Δ start
+# is followed by a short random walk and labelled at random. θ0 is fitted on it as Algorithm 1 fits it
+# (`fit_models`, with π0 beside it).
 
 # %%
 d0 = config_dataset(config)
@@ -105,7 +109,7 @@ theta_3 = Theta.load(THETA_3)
 maps = affordance_heatmaps(theta, env=env)
 maps_3 = affordance_heatmaps(theta_3, env=env)
 fig, _ = figure_heatmaps(maps)
-fig.suptitle(f"θ0 (random D0) · {fig.get_suptitle()}")
+fig.suptitle(f"θ0 (D0: {config.prior}) · {fig.get_suptitle()}")
 fig
 
 # %%
@@ -116,7 +120,8 @@ fig
 # %% [markdown]
 # A density says where θ has data for an action; Eq. 2 compares the actions with one another. Relative to
 # the most afforded action of each cell (legal by affordance where above log ½, ε = 0), θ0 sets the actions
-# apart only by where D0's random labels happen to lie. θ_3 has learnt from the searches what to do where,
+# apart by where D0's labels lie: where the examples take each action (a random D0's labels lie anywhere). θ_3
+# has learnt from the searches what to do where,
 # as in the paper's heat-maps: body-forward away from the ball, head-up as the robot comes near it.
 
 # %%

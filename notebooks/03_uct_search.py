@@ -13,8 +13,9 @@
 # V is the best back-up through it (`value = "best"`; UCT's is their average), and a*_h is the legal action of
 # best V (`final_exploration = 0`; Eq. 1 read literally keeps C). At least the `afforded_top` most afforded
 # actions are legal by affordance (0: Eq. 2 alone), and ε_i follows `epsilon_schedule`: "all-first" makes
-# ε_1 = 1 when θ0 is fitted on random pairs, so at iteration 1 every action is legal and π-STAM's search is the
-# baseline's. This notebook searches one state twice over: at iteration 1 with θ0, and with a θ that has
+# ε_1 = 1 when θ0 is fitted on random pairs (`prior = "random"`, the paper's D0), so at iteration 1 every action is
+# legal and π-STAM's search is the baseline's; the default's θ0 is fitted on scripted demonstrations and prunes
+# from iteration 1 on (ε_1 = ε). This notebook searches one state twice over: at iteration 1 with θ0, and with a θ that has
 # learnt the task, θ_3 of the default run (`data/reference/theta_3.npz`), as an iteration i = 4 would use it
 # (θ_{i-1} = θ_3, ε_4 = ε / 4): there π-STAM prunes.
 
@@ -69,12 +70,12 @@ settings = {
 pd.Series(settings, name="config").to_frame()
 
 # %% [markdown]
-# ## Iteration 1: θ0 and ε_1 = 1, the baseline's search
+# ## Iteration 1: θ0 and ε_1
 # `search_state` builds the legal function — `legal_actions(log_affordances(θ, s), ε_i, rng, top=afforded_top)`
 # for π-STAM, every action for the baseline — and calls `pistam.uct.search.search` with the config's settings;
-# its random generator is `search_rng(seed, iteration, t)`, shared by UCT and the ε draws. With ε_1 = 1 every
-# action is legal, so at the same state and (seed, i, t) π-STAM's search is the baseline's, expansion for
-# expansion.
+# its random generator is `search_rng(seed, iteration, t)`, shared by UCT and the ε draws. With ε_1 = 1 (a
+# random D0) every action is legal, so at the same state and (seed, i, t) π-STAM's search is the baseline's,
+# expansion for expansion; with the default's demonstrations θ0 prunes already.
 
 # %%
 first_pistam = search_state(sim, config, "pistam", theta, iteration=1, t=1)

@@ -38,9 +38,9 @@ print(f"ε_1 = {epsilon_at(config, 1)}")
 # %% [markdown]
 # ## Real search output, aggregated one search at a time
 # The robot walks forward (`B-F`) between searches, so consecutive searches see overlapping states. The
-# searches are iteration 1's: θ0 is fitted on random labels, so ε_1 = 1 (`Config.epsilon_schedule =
-# "all-first"`) and every action is legal, as in the baseline's search (notebook 3 shows π-STAM's pruning at a
-# later iteration). Which actions were legal does not matter here: aggregation sees only D_new.
+# searches are iteration 1's, with θ0's legal actions (with a random D0, `prior = "random"`, ε_1 = 1 and every
+# action is legal, as in the baseline's search; notebook 3 shows π-STAM's pruning). Which actions were legal does
+# not matter here: aggregation sees only D_new.
 
 # %%
 sim = HandoverSimulator(env)

@@ -14,9 +14,10 @@
 # (`wide_steps` steps) whose pairs only θ learns from: six from starts up to 25 cm to the side and four from
 # near the ball, head at rest (`Config.rollins`, `rollin_lateral`, `rollins_wide`, `rollins_near`,
 # `wide_steps`, `policy_data = "delta"`): the affordance maps then cover the cells beside and close to the
-# ball, while π learns where the trials start. θ_0 is fitted on random labels, so π-STAM's first iteration
-# expands every action (ε_1 = 1, `Config.epsilon_schedule = "all-first"`) and is the baseline's, to the
-# bit; from the second on θ decides, with ε_i = ε / i, and π-STAM expands fewer states than the baseline.
+# ball, while π learns where the trials start. θ_0 is fitted on D0, the scripted controller's example episodes
+# (`prior = "demonstrations"`), so θ decides from the first iteration on, with ε_i = ε / i, and π-STAM expands
+# fewer states than the baseline. With the paper's random D0 (`prior = "random"`) π-STAM's first iteration
+# expands every action (ε_1 = 1, `Config.epsilon_schedule = "all-first"`) and is the baseline's, to the bit.
 # (In fast mode, `Config.quick()`, there is one roll-in from Δ per iteration.)
 
 # %% tags=["parameters"]
