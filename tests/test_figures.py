@@ -107,9 +107,9 @@ def test_expanded_bars_are_the_mean_per_search(experiment):
     np.testing.assert_allclose(
         _heights(_container(by_reason, "random (ε)")), pistam["expanded_random"].to_numpy(), rtol=1e-12
     )
-    every = _heights(_container(by_reason, "all legal (ε = 1)"))  # iteration 1 of "all-first": the baseline's
-    np.testing.assert_allclose(every, pistam["expanded_all"].to_numpy(), rtol=1e-12)
-    assert every[0] == means.loc[("baseline", 1), "expanded"] and (every[1:] == 0).all()
+    # θ_0 of the default's demonstrations prunes from iteration 1 on: no search had every action legal, no such bar
+    assert (pistam["expanded_all"] == 0).all()
+    assert not [c for c in by_reason.containers if c.get_label() == "all legal (ε = 1)"]
     for algorithm in ("pistam", "baseline"):
         bars = _container(axes["total"], figures.ALGORITHM_LABELS[algorithm])
         assert len(bars) == config.iterations

@@ -8,7 +8,7 @@ import pytest
 from run_comparison import assert_same_policy
 
 from pistam.algorithm.events import Observer
-from pistam.algorithm.loop import WALL_CLOCK_COLUMNS, run
+from pistam.algorithm.loop import WALL_CLOCK_COLUMNS, epsilon_at, run
 from pistam.cli import main
 from pistam.config import Config
 from pistam.env import FEATURE_NAMES, FEATURE_SCALE
@@ -55,14 +55,14 @@ def test_tables_have_the_promised_columns(runs):
     assert trials["mean_reward"].between(0, 1).all()
 
 
-def test_pistam_expands_the_baselines_states_at_iteration_1_and_fewer_at_every_later_one(runs):
+def test_pistam_expands_fewer_states_than_the_baseline_from_iteration_1_on(runs):
     searches = pd.read_parquet(runs[0] / "searches.parquet")
     per_iteration = searches.groupby(["iteration", "algorithm"])["expanded"].sum().unstack()
-    assert Config.load(runs[0] / "config.json").epsilon_schedule == "all-first"  # θ_0 of random pairs: ε_1 = 1
-    assert per_iteration.loc[1, "pistam"] == per_iteration.loc[1, "baseline"], per_iteration
-    later = per_iteration.loc[2:]
-    assert len(later) and (later["pistam"] < later["baseline"]).all(), per_iteration
-    pistam = searches[(searches.algorithm == "pistam") & (searches.iteration >= 2)]
+    config = Config.load(runs[0] / "config.json")
+    assert config.prior == "demonstrations" and epsilon_at(config, 1) == config.epsilon  # θ_0 knows: ε_1 = ε
+    assert len(per_iteration) == config.iterations
+    assert (per_iteration["pistam"] < per_iteration["baseline"]).all(), per_iteration
+    pistam = searches[searches.algorithm == "pistam"]
     baseline = searches[searches.algorithm == "baseline"]
     assert (pistam["expanded_all"] == 0).all() and (pistam["expanded_affordance"] > 0).all()
     assert (baseline["expanded_affordance"] == 0).all() and (baseline["expanded_random"] == 0).all()
@@ -166,7 +166,9 @@ def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     frame["action"] = np.r_[np.zeros(30, int), np.full(30, 3), np.full(30, 5)]
     frame["source"] = ["d0"] * 30 + ["uct"] * 60
     frame["t"] = np.r_[np.zeros(30, int), np.arange(1, 31), np.arange(61, 91)]  # roll-in 0 and roll-in 2 (T = 30)
-    config = Config(rollin_lateral=0.25, rollins=3, rollins_wide=1, policy_data="delta", mirror="none", rollins_near=0)
+    # a random D0 leaves θ once searches have labelled states
+    config = Config(rollin_lateral=0.25, rollins=3, rollins_wide=1, policy_data="delta", mirror="none", rollins_near=0,
+                    prior="random")  # fmt: skip
     delta, theta = fit_models(frame, config, 1)
     assert list(delta.classes_) == [3]
     assert theta.n_samples[[0, 3, 5]].tolist() == [0, 30, 30]
@@ -193,8 +195,8 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     frame = pd.DataFrame(rng.normal(size=(90, len(FEATURE_NAMES))), columns=list(FEATURE_NAMES))
     frame["action"] = np.r_[np.zeros(30, int), np.ones(40, int), np.full(20, 2)]
     frame["source"] = ["d0"] * 30 + ["uct"] * 60
-    _, theta_all = fit_models(frame, Config(theta_data="all", mirror="policy"), 1)  # θ on D as it is
-    _, theta_searched = fit_models(frame, Config(theta_data="searched", mirror="policy"), 1)
+    _, theta_all = fit_models(frame, Config(theta_data="all", mirror="policy", prior="random"), 1)  # θ on D as it is
+    _, theta_searched = fit_models(frame, Config(theta_data="searched", mirror="policy", prior="random"), 1)
     assert theta_all.n_samples[:3].tolist() == [30, 40, 20]
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
     _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact", mirror="policy"), 1)
@@ -289,7 +291,6 @@ def test_cli_theta_data_flag_sets_what_theta_is_fitted_on(capsys):
 
 
 def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
-    from pistam.algorithm.loop import epsilon_at
 
     assert Config().epsilon_schedule == "all-first"
     constant, decay = Config(epsilon=0.3, epsilon_schedule="constant"), Config(epsilon=0.3, epsilon_schedule="decay")
@@ -301,13 +302,14 @@ def test_epsilon_schedule_constant_is_the_papers_and_decay_is_epsilon_over_i():
     with pytest.raises(ValueError, match="epsilon_schedule must be one of"):
         Config(epsilon_schedule="linear")
     assert Config.from_json(decay.to_json()).epsilon_schedule == "decay"
-    first = Config(epsilon=0.3, epsilon_schedule="all-first")
+    first = Config(epsilon=0.3, epsilon_schedule="all-first", prior="random")
     assert [epsilon_at(first, i) for i in range(1, 5)] == [1.0, 0.3 / 2, 0.3 / 3, 0.3 / 4]
-    assert [epsilon_at(first.replace(prior="eye_contact"), i) for i in (1, 2)] == [0.3, 0.3 / 2]  # θ_0 knows
+    for prior in ("eye_contact", "demonstrations"):  # θ_0 knows
+        assert [epsilon_at(first.replace(prior=prior), i) for i in (1, 2)] == [0.3, 0.3 / 2]
 
 
 def test_all_first_makes_pistam_s_first_iteration_the_baseline_s_and_the_later_ones_its_own(tmp_path):
-    config = Config.quick(epsilon_schedule="all-first", rollins=2)
+    config = Config.quick(epsilon_schedule="all-first", rollins=2, prior="random")  # θ_0 of random pairs
     results = {
         name: run(c, algorithm, progress=False, out_dir=tmp_path / name)
         for name, c, algorithm in (
@@ -373,8 +375,8 @@ def test_epsilon_inactive_is_the_chance_of_the_actions_theta_has_no_data_of():
     from pistam.algorithm.loop import fit_models, search_state
     from pistam.env.simulator import HandoverSimulator
 
-    config = Config.quick(epsilon=0.6, epsilon_schedule="decay", d0_per_action=10, mirror="policy")
-    d0 = config_dataset(config)
+    config = Config.quick(epsilon=0.6, epsilon_schedule="decay", d0_per_action=10, mirror="policy", prior="random")
+    d0 = config_dataset(config)  # random labels: every action has pairs
     seen = d0[d0["action"] < 9]  # θ has a mixture for 9 of the 27 actions only
     _, partial = fit_models(seen, config, 0)
     _, full = fit_models(d0, config, 0)
@@ -544,7 +546,7 @@ def test_theta_shrinkage_reaches_theta_and_leaves_the_policy_alone():
     from pistam.models.sta import fit_theta
     from pistam.seeds import theta_seed
 
-    config = Config.quick(mirror="policy")  # θ on D as it is, so that fit_theta of the same pairs is comparable
+    config = Config.quick(mirror="policy", prior="random")  # θ on D as it is: fit_theta of the same pairs compares
     d0 = config_dataset(config)
     plain_policy, plain = fit_models(d0, config.replace(theta_shrinkage=0.0), 1)
     policy, shrunk = fit_models(d0, config.replace(theta_shrinkage=10.0), 1)

@@ -33,7 +33,10 @@ class _Log(Observer):
 
 
 def _run(**changes):
+    """A quick run from a random D0, so that what π_0 samples depends on what it sees: π_0 of the default's
+    demonstrations takes the same actions through the realistic noise on a run this short."""
     log = _Log()
+    changes = {"prior": "random", **changes}
     config = Config.quick(rollins=2, rollin_steps=4, iterations=1, record=False, algorithms=("pistam",), **changes)
     return run(config, "pistam", progress=False, observer=log), log
 
