@@ -11,8 +11,10 @@ files is left as it is):
 - ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
   the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_gmm``:
-  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π), and ``heldout_kappa10`` (docs/results.md
-  alone) from ``data/heldout-kappa10/`` (gradient boosting with θ's κ = 10, the default before κ = 2).
+  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π, docs/results.md alone), ``heldout_random_d0``
+  from ``data/heldout-random-d0/`` (a random D0, the default before the scripted demonstrations) and
+  ``heldout_kappa10`` (docs/results.md alone) from ``data/heldout-kappa10/`` (gradient boosting with θ's κ = 10,
+  the default before κ = 2).
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -41,15 +43,21 @@ HELDOUT_BLOCKS = {
     "heldout": (HELDOUT, "`make heldout` (`pistam heldout --out data/heldout`)"),
     "heldout_gmm": (
         ROOT / "data" / "heldout-gmm",
-        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --out data/heldout-gmm`)",
+        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --out "
+        "data/heldout-gmm`)",
+    ),
+    "heldout_random_d0": (
+        ROOT / "data" / "heldout-random-d0",
+        "`make heldout` when D0 was random by default (now `pistam heldout --prior random`)",
     ),
     "heldout_kappa10": (
         ROOT / "data" / "heldout-kappa10",
-        "`pistam heldout --theta-shrinkage 10 --out data/heldout-kappa10` (gradient boosting, θ's κ = 10)",
+        "`pistam heldout --theta-shrinkage 10 --prior random --out data/heldout-kappa10` "
+        "(gradient boosting, θ's κ = 10)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
-README_HELDOUT = ("heldout", "heldout_gmm")
+README_HELDOUT = ("heldout", "heldout_random_d0")
 """The held-out blocks README.md shows (docs/results.md shows every one)."""
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"
