@@ -144,8 +144,9 @@ def test_02_theta_3_affords_body_forward_away_from_the_ball_and_head_up_near_it(
     cells, distance = claims["cells"], claims["distance"]
     assert cells["θ_3"]["B-F"] >= 10 and cells["θ_3"]["H-U"] >= 10  # what the text says θ_3 has learnt
     assert distance["θ_3"]["B-F"] > distance["θ_3"]["H-U"] + 0.05
-    # θ0, fitted on random labels, shows none of it: head-up is afforded nowhere
-    assert cells["θ0"]["H-U"] == 0 and math.isnan(distance["θ0"]["H-U"])
+    # θ0, fitted on the default's demonstrations (not on random labels), affords head-up already: the example looks
+    # up at the ball as it comes near
+    assert cells["θ0"]["H-U"] > 0 and not math.isnan(distance["θ0"]["H-U"])
 
 
 @pytest.mark.parametrize("executed", [_script("02_affordances")], ids=lambda p: p.stem, indirect=True)
@@ -176,8 +177,10 @@ def test_03_pistam_expands_fewer_states_than_the_baseline_at_the_same_state(exec
 
     claims = executed[1]
     first_pistam, first_baseline = claims["first"]
-    assert first_pistam == first_baseline and first_pistam["all"] > 0  # ε_1 = 1: the baseline's search
-    assert claims["first_actions"][0] == claims["first_actions"][1]
+    # θ0 of the default's demonstrations prunes at iteration 1 already (ε_1 = ε; with a random D0 it would be the
+    # baseline's search, ε_1 = 1: tests/test_loop.py)
+    assert first_pistam["all"] == 0 and first_pistam["affordance"] > 0 and first_baseline["affordance"] == 0
+    assert sum(first_pistam.values()) < first_baseline["all"]
     assert 0 < claims["epsilon"] < 1
     assert claims["n_samples"] == Theta.load(REFERENCE / "theta_3.npz").n_samples.tolist()  # the committed θ_3
     assert claims["by_reason"]["all"] == 0 and claims["by_reason"]["affordance"] > 0
@@ -193,14 +196,12 @@ def test_04_no_two_states_within_rho_carry_different_labels(executed):
 
 
 @pytest.mark.parametrize("executed", [_script("05_pistam_loop")], ids=lambda p: p.stem, indirect=True)
-def test_05_iteration_1_is_the_baselines_and_pistam_prunes_from_the_second(executed):
+def test_05_pistam_prunes_from_the_first_iteration_on(executed):
     claims = executed[1]
     rows = {(r["algorithm"], r["iteration"]): r for r in claims["iterations"]}
-    keys = ("expanded", "expanded_affordance", "expanded_random", "expanded_all", "dataset_size", "reward_mean")
-    assert [rows["pistam", 1][k] for k in keys] == [rows["baseline", 1][k] for k in keys]
-    assert rows["pistam", 1]["expanded_affordance"] == 0 and rows["pistam", 1]["expanded_all"] > 0
-    assert rows["pistam", 2]["expanded_all"] == 0 and rows["pistam", 2]["expanded_affordance"] > 0
-    assert rows["pistam", 2]["expanded"] < rows["baseline", 2]["expanded"]
+    for i in (1, 2):  # θ_0 of the default's demonstrations: ε_1 = ε
+        assert rows["pistam", i]["expanded_all"] == 0 and rows["pistam", i]["expanded_affordance"] > 0
+        assert rows["pistam", i]["expanded"] < rows["baseline", i]["expanded"]
     assert claims["rollin_expert"] > 0  # the text's roll-in: the search's a*_1 with probability β
 
 

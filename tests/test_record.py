@@ -158,15 +158,16 @@ def test_each_mask_has_27_named_actions(entities, algorithm):
     rows = temporal(batches, "log_f")
     assert len(rows["log_f"]) > 0
     assert 1 in rows["iteration"] and 2 in rows["iteration"]
-    for log_f, legal, reason, threshold, i in zip(
-        rows["log_f"], rows["legal"], rows["reason"], rows["log_threshold"], rows["iteration"], strict=True
+    for log_f, legal, reason, threshold in zip(
+        rows["log_f"], rows["legal"], rows["reason"], rows["log_threshold"], strict=True
     ):
         assert len(log_f) == len(legal) == len(reason) == 27
         assert any(legal)
         assert [r > 0 for r in reason] == legal
-        if algorithm == "baseline" or i == 1:  # π-STAM's iteration 1 is the baseline's ("all-first", ε_1 = 1)
+        if algorithm == "baseline":
             assert set(reason) == {3} and threshold == [-np.inf]
-        else:  # Eq. 2 (λ lowered to the k-th largest f): legal by affordance iff log f > log λ; else by ε or not
+        else:  # from iteration 1 on (θ_0 of the default's demonstrations: ε_1 = ε), Eq. 2 (λ lowered to the k-th
+            # largest f): legal by affordance iff log f > log λ; else by ε or not
             by_affordance = [r == 1 for r in reason]
             assert by_affordance == [f > threshold[0] for f in log_f]
             assert set(reason) <= {0, 1, 2}
