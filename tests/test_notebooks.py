@@ -144,8 +144,8 @@ def test_02_theta_3_affords_body_forward_away_from_the_ball_and_head_up_near_it(
     cells, distance = claims["cells"], claims["distance"]
     assert cells["θ_3"]["B-F"] >= 10 and cells["θ_3"]["H-U"] >= 10  # what the text says θ_3 has learnt
     assert distance["θ_3"]["B-F"] > distance["θ_3"]["H-U"] + 0.05
-    # θ0, fitted on the default's demonstrations (not on random labels), affords head-up already: the example looks
-    # up at the ball as it comes near
+    # θ0, fitted on the default's demonstrations (not on random labels), affords head-up already: once near the
+    # ball the example centres its head on it (pistam.env.scripted.reach_action)
     assert cells["θ0"]["H-U"] > 0 and not math.isnan(distance["θ0"]["H-U"])
 
 
