@@ -59,6 +59,12 @@ VARIANTS = {
     "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
     "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
     "hgb_demonstrations_partner": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
+    "hgb_demonstrations_partner_3_4": {
+        **DEFAULT_POLICY,
+        "prior": "demonstrations",
+        "rollin_world": "partner",
+        "rollin_world_share": 0.75,
+    },
     "hgb_demonstrations_partner_half": {
         **DEFAULT_POLICY,
         "prior": "demonstrations",
