@@ -34,7 +34,7 @@ CONCLUSION = (
     " measured without latency compensation, the later ones with it (the default), which meets one step of latency."
     " With gradient boosting and κ = 2, the ball held higher or lower and all factors together stay missed; scripted"
     " demonstrations as D0 meet every condition on seeds 2 to 5 and miss those two narrowly on seeds 0 and 1, and"
-    " complete the most clean handovers of these variants. Partner-randomised roll-ins on top of them meet every"
+    " complete more clean handovers than with a random D0. Partner-randomised roll-ins on top of them meet every"
     " condition on all six seeds but complete fewer clean handovers, and with three roll-ins in four in that world"
     " they miss all factors together; without the demonstrations the partner's world"
     " (in every roll-in or in half of them) and the ball's height alone lower the clean handovers, and π on all of D"
