@@ -30,6 +30,8 @@ measured with."""
 BOOSTING_POLICY = {"policy": "hist_gradient_boosting", "mirror": "theta", **STUDIED}
 """The gradient-boosting π, θ alone on the mirror images (π on D alone), κ = 10: the classifier variants of those
 studies."""
+KAPPA_2_POLICY = {**BOOSTING_POLICY, "theta_shrinkage": 2.0}
+"""``Config()``'s π and κ with the random D0 of ``STUDIED``: the base of the later variants."""
 META_FIELDS = ("study", "kind", "title", "question", "command", "code_version", "dirty", "seeds", "date", "conclusion")
 """Every metadata file has these keys (its first measured table's command, version, seeds and date stand for the
 study)."""

@@ -17,7 +17,7 @@ import argparse
 import time
 
 import pandas as pd
-from _table import BOOSTING_POLICY, GMM_POLICY, development_seeds, save  # the same folder
+from _table import BOOSTING_POLICY, GMM_POLICY, KAPPA_2_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import conditions_table, heldout
@@ -41,9 +41,6 @@ CONCLUSION = (
     " lowers them everywhere. So the default takes the demonstrations and keeps the nominal world."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
-DEFAULT_POLICY = {**BOOSTING_POLICY, "theta_shrinkage": 2.0}
-"""``Config()``'s π and κ, as changes to ``Config(**GMM_POLICY)`` (D0 random, as in every variant that does not
-set ``prior``)."""
 VARIANTS = {
     "default": {},
     "augment_noise": {"augment_noise": 2},
@@ -53,21 +50,21 @@ VARIANTS = {
     "rollin_partner": {"rollin_world": "partner"},
     "all": {"augment_noise": 2, "augment_latency": 1, "rollin_noise": "realistic", "rollin_world": "randomised"},
     "hist_gradient_boosting": BOOSTING_POLICY,
-    "hgb_shrinkage_2": DEFAULT_POLICY,
-    "hgb_partner": {**DEFAULT_POLICY, "rollin_world": "partner"},
-    "hgb_policy_all": {**DEFAULT_POLICY, "policy_data": "all"},
-    "hgb_demonstrations": {**DEFAULT_POLICY, "prior": "demonstrations"},  # Config() itself
-    "hgb_ball_height": {**DEFAULT_POLICY, "rollin_world": "ball_height"},
-    "hgb_partner_half": {**DEFAULT_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
-    "hgb_demonstrations_partner": {**DEFAULT_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
+    "hgb_shrinkage_2": KAPPA_2_POLICY,
+    "hgb_partner": {**KAPPA_2_POLICY, "rollin_world": "partner"},
+    "hgb_policy_all": {**KAPPA_2_POLICY, "policy_data": "all"},
+    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},  # Config() itself
+    "hgb_ball_height": {**KAPPA_2_POLICY, "rollin_world": "ball_height"},
+    "hgb_partner_half": {**KAPPA_2_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
+    "hgb_demonstrations_partner": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
     "hgb_demonstrations_partner_3_4": {
-        **DEFAULT_POLICY,
+        **KAPPA_2_POLICY,
         "prior": "demonstrations",
         "rollin_world": "partner",
         "rollin_world_share": 0.75,
     },
     "hgb_demonstrations_partner_half": {
-        **DEFAULT_POLICY,
+        **KAPPA_2_POLICY,
         "prior": "demonstrations",
         "rollin_world": "partner",
         "rollin_world_share": 0.5,

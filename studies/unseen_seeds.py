@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from _table import BOOSTING_POLICY, GMM_POLICY, development_seeds, save  # the same folder
+from _table import BOOSTING_POLICY, GMM_POLICY, KAPPA_2_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
 from pistam.experiments.heldout import headline, heldout
@@ -47,16 +47,11 @@ VARIANTS = {
     "hist_gradient_boosting": BOOSTING_POLICY,
     "delta_near": {"policy_data": "delta_near"},
     "hgb_inactive_legal": {**BOOSTING_POLICY, "epsilon_inactive": 1.0},
-    "hgb_shrinkage_2": {**BOOSTING_POLICY, "theta_shrinkage": 2.0},
+    "hgb_shrinkage_2": KAPPA_2_POLICY,
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
     "hgb_shrinkage_1": {**BOOSTING_POLICY, "theta_shrinkage": 1.0},
-    "hgb_demonstrations_partner": {
-        **BOOSTING_POLICY,
-        "theta_shrinkage": 2.0,
-        "prior": "demonstrations",
-        "rollin_world": "partner",
-    },
-    "hgb_demonstrations": {**BOOSTING_POLICY, "theta_shrinkage": 2.0, "prior": "demonstrations"},  # Config()
+    "hgb_demonstrations_partner": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
+    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},  # Config() itself
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 

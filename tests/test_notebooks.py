@@ -27,7 +27,6 @@ CLAIMS = {
     ),
     "03_uct_search": (
         "{'first': [first_pistam.expanded, first_baseline.expanded],"
-        " 'first_actions': [first_pistam.actions.tolist(), first_baseline.actions.tolist()],"
         " 'expanded': expanded, 'by_reason': pistam.expanded, 'epsilon': epsilon_at(config, ITERATION),"
         " 'n_samples': theta_3.n_samples.tolist()}"
     ),

@@ -48,15 +48,15 @@ def nominal():
 
 def test_the_levers_split_the_factors_and_are_off_by_default():
     assert set(SENSING) | set(WORLD) == set(FACTORS) and not set(SENSING) & set(WORLD)
-    assert rollin_perturbation(Config()).active == ()
-    noisy = rollin_perturbation(Config(rollin_noise="realistic"))
+    assert rollin_perturbation(Config(), 0).active == ()
+    noisy = rollin_perturbation(Config(rollin_noise="realistic"), 0)
     assert noisy.active == tuple(f for f in FACTORS if f in SENSING)
     assert noisy.latency == LEVELS["latency"].realistic
-    both = rollin_perturbation(Config(rollin_noise="realistic", rollin_world="randomised"))
+    both = rollin_perturbation(Config(rollin_noise="realistic", rollin_world="randomised"), 0)
     assert both.active == FACTORS
-    partner = rollin_perturbation(Config(rollin_world="partner"))
+    partner = rollin_perturbation(Config(rollin_world="partner"), 0)
     assert partner.active == ("ball_height", "inattention", "drift")
-    assert rollin_perturbation(Config(rollin_world="ball_height")).active == ("ball_height",)
+    assert rollin_perturbation(Config(rollin_world="ball_height"), 0).active == ("ball_height",)
     half = Config(rollin_world="partner", rollin_world_share=0.5)
     assert [rollin_perturbation(half, k).active for k in range(4)] == [(), partner.active, (), partner.active]
     quarter = Config(rollin_world="ball_height", rollin_world_share=0.25)

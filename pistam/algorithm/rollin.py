@@ -160,7 +160,7 @@ def in_rollin_world(config: Config, k: int) -> bool:
     return int((k + 1) * share) > int(k * share)
 
 
-def rollin_perturbation(config: Config, k: int = 0) -> Perturbation:
+def rollin_perturbation(config: Config, k: int) -> Perturbation:
     """The perturbation of guided roll-in k's world and of π̃'s view of it: the realistic level (``LEVELS``) of
     ``SENSING`` with ``config.rollin_noise`` and of ``ROLLIN_WORLD_FACTORS[config.rollin_world]`` when roll-in k is
     one of the world's share (``in_rollin_world``); none by default."""
