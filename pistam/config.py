@@ -120,6 +120,10 @@ class Config:
     """What π_i is trained on: "all" of D, "searched" (only the UCT-labelled pairs once there are any) or
     "delta" (those of the roll-ins from Δ alone: the wide roll-ins feed θ only) or "delta_near" (those and the
     near roll-ins', ``rollins_near``). Paper: "all". Study: docs/studies/policy-data.md."""
+    policy_prior: bool = False
+    """Whether π_i also keeps a prior D0's pairs (``prior`` "eye_contact" or "demonstrations") once searches have
+    labelled states, as θ does; a random D0 is dropped either way (``policy_data`` "all" keeps all of D).
+    Paper: silent (its π sees all of D). Study: docs/studies/reality_gap_training.md."""
     theta_data: str = "searched"
     """What θ_i (Eq. 3) is fitted on: "all" of D, or "searched" (only the UCT-labelled pairs once there are
     any; a prior D0, ``prior`` "eye_contact" or "demonstrations", stays in θ's data either way).
@@ -265,6 +269,7 @@ class Config:
         )
         need(self.augment_latency < self.horizon, "augment_latency", f"an int in [0, horizon − 1 = {self.horizon - 1}]")
         need(isinstance(self.record, bool), "record", "true or false")
+        need(isinstance(self.policy_prior, bool), "policy_prior", "true or false")
         need(
             isinstance(self.algorithms, tuple)
             and len(self.algorithms) >= 1

@@ -57,6 +57,7 @@ SETTINGS: dict[str, Setting] = {
     "policy": Setting("gmm-raw", "policy-classifier", "trees follow the search's thresholds; Gaussians blur them"),
     "class_weight": Setting("none", "policy-classifier"),
     "policy_data": Setting("all", "policy-data", "D0's random labels sit where every trial starts"),
+    "policy_prior": Setting(study="reality_gap_training"),
     "theta_data": Setting("all", "theta-data", "D0's random labels make every action afforded at Δ"),
     "mirror": Setting("none", "mirror", "one hand's closes teach the other hand's"),
     "affordance": Setting("likelihood", "afforded-top"),

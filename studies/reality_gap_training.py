@@ -64,6 +64,7 @@ VARIANTS = {
         "rollin_world_share": 0.75,
     },
     "hgb_demonstrations_rollin_noise": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_noise": "realistic"},
+    "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,
         "prior": "demonstrations",

@@ -182,6 +182,10 @@ def test_policy_data_delta_leaves_the_wide_rollins_pairs_to_theta():
     assert list(fit_models(frame, near, 1)[0].classes_) == [3, 5]
     assert list(fit_models(frame, near.replace(policy_data="delta"), 1)[0].classes_) == [3]
     assert list(fit_models(frame, near.replace(rollins_near=0), 1)[0].classes_) == [3]  # beside Δ: dropped
+    demonstrations = config.replace(prior="demonstrations", policy_prior=True)  # π keeps a prior D0, as θ does
+    assert list(fit_models(frame, demonstrations, 1)[0].classes_) == [0, 3]  # the wide roll-in's pairs still not
+    assert list(fit_models(frame, demonstrations.replace(policy_prior=False), 1)[0].classes_) == [3]
+    assert list(fit_models(frame, demonstrations.replace(prior="random"), 1)[0].classes_) == [3]  # random: dropped
     first, _ = fit_models(frame.iloc[:30].drop(columns="t"), config, 0)
     assert list(first.classes_) == [0]  # π0 on D0, which has no t
     frame["t"] = frame["t"].where(frame["source"] == "uct")  # D0's t is missing once D holds searched pairs
@@ -247,6 +251,7 @@ def test_the_policy_is_pluggable_and_saved_without_pickle(tmp_path, policy):
         ("theta_data", "d0", "theta_data must be one of"),
         ("rollin_lateral", 0.6, "rollin_lateral must be a finite number in"),
         ("rollin_lateral", "wide", "rollin_lateral must be a finite number in"),
+        ("policy_prior", 1, "policy_prior must be true or false"),
     ],
 )
 def test_new_settings_are_validated(field, value, message):

@@ -128,8 +128,9 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
     "delta" drops the wide roll-ins' pairs from π's (``Config.rollin_lateral``; θ keeps them), "delta_near" only
     those of the wide roll-ins that do not start near the ball (``Config.rollins_near``; a dataset
     without a ``t`` column has no roll-in steps to tell them by, and π then keeps every searched pair).
-    θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"): the paper puts social rules
-    into θ through D0, and only D0's random labels are dropped. θ is shrunk by ``config.theta_shrinkage``,
+    θ keeps D0 when D0 is prior knowledge (``config.prior`` other than "random"; π too with
+    ``config.policy_prior``): the paper puts social rules into θ through D0, and only D0's random labels are
+    dropped. θ is shrunk by ``config.theta_shrinkage``,
     except θ_0 of a prior D0 (the paper's θ_0 "learned from a dataset" of prior knowledge: Eq. 3's fit as is).
     With ``config.mirror``, the chosen models see each of their pairs and its mirror image.
     """
@@ -145,6 +146,8 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         wide = np.zeros(len(dataset), dtype=bool)
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct], near=config.policy_data == "delta")
         rows = rows & ~wide
+    if config.policy_prior and config.prior != "random":
+        rows = rows | ~uct
     theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
     policy_x, policy_y = augmented(x[rows], y[rows], dataset, rows & uct, list(FEATURE_NAMES),
                                    latency=config.augment_latency, noise=config.augment_noise,
