@@ -65,6 +65,7 @@ VARIANTS = {
     },
     "hgb_demonstrations_rollin_noise": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_noise": "realistic"},
     "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},
+    "hgb_demonstrations_rollins_22": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollins": 22},  # 12 from Δ
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,
         "prior": "demonstrations",
