@@ -120,7 +120,7 @@ class Config:
     """What π_i is trained on: "all" of D, "searched" (only the UCT-labelled pairs once there are any) or
     "delta" (those of the roll-ins from Δ alone: the wide roll-ins feed θ only) or "delta_near" (those and the
     near roll-ins', ``rollins_near``). Paper: "all". Study: docs/studies/policy-data.md."""
-    policy_prior: bool = False
+    policy_prior: bool = True
     """Whether π_i also keeps a prior D0's pairs (``prior`` "eye_contact" or "demonstrations") once searches have
     labelled states, as θ does; a random D0 is dropped either way (``policy_data`` "all" keeps all of D).
     Paper: silent (its π sees all of D). Study: docs/studies/reality_gap_training.md."""

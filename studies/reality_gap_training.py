@@ -53,7 +53,7 @@ VARIANTS = {
     "hgb_shrinkage_2": KAPPA_2_POLICY,
     "hgb_partner": {**KAPPA_2_POLICY, "rollin_world": "partner"},
     "hgb_policy_all": {**KAPPA_2_POLICY, "policy_data": "all"},
-    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},  # Config() itself
+    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},
     "hgb_ball_height": {**KAPPA_2_POLICY, "rollin_world": "ball_height"},
     "hgb_partner_half": {**KAPPA_2_POLICY, "rollin_world": "partner", "rollin_world_share": 0.5},
     "hgb_demonstrations_partner": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
@@ -64,7 +64,7 @@ VARIANTS = {
         "rollin_world_share": 0.75,
     },
     "hgb_demonstrations_rollin_noise": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_noise": "realistic"},
-    "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},
+    "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},  # Config()
     "hgb_demonstrations_rollins_22": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollins": 22},  # 12 from Δ
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,

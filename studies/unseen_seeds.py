@@ -51,7 +51,7 @@ VARIANTS = {
     "hgb_top_8": {**BOOSTING_POLICY, "afforded_top": 8},
     "hgb_shrinkage_1": {**BOOSTING_POLICY, "theta_shrinkage": 1.0},
     "hgb_demonstrations_partner": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_world": "partner"},
-    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},  # Config() itself
+    "hgb_demonstrations": {**KAPPA_2_POLICY, "prior": "demonstrations"},
 }
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
