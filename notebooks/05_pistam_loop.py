@@ -8,14 +8,15 @@
 # The roll-in π̃_{i−1} is DAgger's mixture, which Algorithm 1 names without giving its weight: each step
 # takes π_{i−1}'s action, sampled from its class posterior, or, with probability β = `Config.rollin_expert`,
 # the search's a*_1 at the previous state (0 is π_{i−1} alone), so the roll-ins reach the states the search
-# leads to. π_i and θ_i learn from D and from the mirror image of each of its pairs (`Config.mirror = "both"`:
-# the world is left–right symmetric, `pistam.env.mirror`), so a right-hand close next to the ball also teaches
-# the left-hand one; `"none"` is the paper's. Each iteration has six roll-ins from Δ and ten short ones
+# leads to. θ_i learns from D and from the mirror image of each of its pairs (`Config.mirror = "theta"`: the
+# world is left–right symmetric, `pistam.env.mirror`), so a right-hand close next to the ball also teaches the
+# left-hand one; `"none"` is the paper's. Each iteration has six roll-ins from Δ and ten short ones
 # (`wide_steps` steps) whose pairs only θ learns from: six from starts up to 25 cm to the side and four from
 # near the ball, head at rest (`Config.rollins`, `rollin_lateral`, `rollins_wide`, `rollins_near`,
 # `wide_steps`, `policy_data = "delta"`): the affordance maps then cover the cells beside and close to the
 # ball, while π learns where the trials start. θ_0 is fitted on D0, the scripted controller's example episodes
-# (`prior = "demonstrations"`), so θ decides from the first iteration on, with ε_i = ε / i, and π-STAM expands
+# (`prior = "demonstrations"`), which π keeps learning from beside its searched pairs (`policy_prior`), as θ
+# does; so θ decides from the first iteration on, with ε_i = ε / i, and π-STAM expands
 # fewer states than the baseline. With the paper's random D0 (`prior = "random"`) π-STAM's first iteration
 # expands every action (ε_1 = 1, `Config.epsilon_schedule = "all-first"`) and is the baseline's, to the bit.
 # (In fast mode, `Config.quick()`, there is one roll-in from Δ per iteration.)

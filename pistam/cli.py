@@ -171,6 +171,8 @@ def _add_heldout(sub, presets) -> None:
     ho.add_argument("--latency-compensation", choices=LATENCY_COMPENSATIONS,
                     help="how π meets late observations (pistam.env.odometry)")  # fmt: skip
     ho.add_argument("--prior", choices=PRIORS, help="D0 (default: the base config's)")
+    ho.add_argument("--policy-prior", action=argparse.BooleanOptionalAction,
+                    help="whether π keeps a prior D0's pairs (default: the base config's)")  # fmt: skip
     ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
     ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
                     "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip

@@ -38,7 +38,11 @@ CONCLUSION = (
     " condition on all six seeds but complete fewer clean handovers, and with three roll-ins in four in that world"
     " they miss all factors together; without the demonstrations the partner's world"
     " (in every roll-in or in half of them) and the ball's height alone lower the clean handovers, and π on all of D"
-    " lowers them everywhere. So the default takes the demonstrations and keeps the nominal world."
+    " lowers them everywhere. So the default takes the demonstrations and keeps the nominal world. DART-style roll-in"
+    " noise on top of the demonstrations completed fewer clean handovers and missed all factors together. π learning"
+    " from the demonstrations' pairs beside its searched ones (``policy_prior``), as θ does, completed more clean"
+    " handovers than any other variant and met every condition, all factors together among them, on all six seeds;"
+    " the default takes that too."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
