@@ -32,8 +32,9 @@ PREVIOUS_DEFAULT = dict(THETA_WIDE, epsilon_schedule="all-first")
 NO_WIDE = dict(rollin_lateral=None)
 """Every roll-in from Δ: the settings measured before the wide roll-ins for θ existed."""
 
-PAPER = {row.field: getattr(Config.paper(), row.field) for row in deviations()}
-"""Every paper-literal choice at once: the fields where ``Config.paper()`` departs from ``Config()``."""
+PAPER = {name: getattr(Config.paper(), name) for name in (*GMM_POLICY, *(row.field for row in deviations()))}
+"""Every paper-literal choice at once: the fields where ``Config.paper()`` departs from ``Config()``, and those of
+``GMM_POLICY`` (where the paper is silent, ``Config.paper()`` keeps the default)."""
 
 VARIANTS: dict[str, dict] = {
     "default": {name: getattr(Config(), name) for name in GMM_POLICY},

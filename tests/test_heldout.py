@@ -91,9 +91,7 @@ def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):
     flags += ["--out", str(other)]
     assert main(["heldout", "--quick", "--seeds", "3", "--algorithms", "pistam", *flags]) == 0
     written = json.loads((other / "heldout.json").read_text())["config_hash"]
-    named = Config.quick(
-        policy="random_forest", mirror="both", latency_compensation="none", theta_shrinkage=10.0, prior="random",
-        policy_prior=False,
-    )
+    named = Config.quick(policy="random_forest", mirror="both", latency_compensation="none", theta_shrinkage=10.0)
+    named = named.replace(prior="random", policy_prior=False)
     assert written == config_hash(named)
     assert written != config_hash(Config.quick())

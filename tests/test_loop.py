@@ -144,9 +144,12 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
     frame["action"] = np.r_[np.zeros(30, int), np.ones(30, int)]  # D0 says 0, the searches say 1
     frame["source"] = ["d0"] * 30 + ["uct"] * 30
     all_policy, theta_all = fit_models(frame, Config(policy_data="all", mirror="none"), 1)
-    searched_policy, theta_searched = fit_models(frame, Config(policy_data="searched", mirror="none"), 1)
+    searched = Config(policy_data="searched", mirror="none", policy_prior=False)
+    searched_policy, theta_searched = fit_models(frame, searched, 1)
     assert list(all_policy.classes_) == [0, 1]
     assert list(searched_policy.classes_) == [1]
+    kept, _ = fit_models(frame, searched.replace(policy_prior=True), 1)  # the default: π keeps the demonstrations
+    assert list(kept.classes_) == [0, 1]
     assert np.array_equal(theta_all.n_samples, theta_searched.n_samples)  # θ sees all of D either way
     d0_only = frame.iloc[:30]
     first, _ = fit_models(d0_only, Config(policy_data="searched", mirror="none"), 0)
@@ -205,8 +208,9 @@ def test_theta_data_searched_fits_theta_on_uct_labels_only_and_class_weight_bala
     assert theta_searched.n_samples[:3].tolist() == [0, 40, 20] and not theta_searched.active[0]
     _, theta_prior = fit_models(frame, Config(theta_data="searched", prior="eye_contact", mirror="policy"), 1)
     assert theta_prior.n_samples[:3].tolist() == [30, 40, 20]  # a prior D0 stays in θ
-    plain, _ = fit_models(frame, Config(policy="gmm", mirror="none"), 1)  # labels 0 and 1 are mirror images
-    balanced, _ = fit_models(frame, Config(policy="gmm", class_weight="balanced", mirror="none"), 1)
+    gmm = Config(policy="gmm", mirror="none", policy_prior=False)  # π on the searched pairs; 0 and 1 are mirrors
+    plain, _ = fit_models(frame, gmm, 1)
+    balanced, _ = fit_models(frame, gmm.replace(class_weight="balanced"), 1)
     np.testing.assert_allclose(np.exp(plain.class_log_prior_), [40 / 60, 20 / 60])
     np.testing.assert_allclose(np.exp(balanced.class_log_prior_), [0.5, 0.5])
     forest, _ = fit_models(frame, Config(class_weight="balanced", policy="random_forest"), 1)
