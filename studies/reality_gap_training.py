@@ -9,6 +9,11 @@ here: the default is chosen on these numbers, and reported on those.
 
     python studies/reality_gap_training.py [--seeds 0,1] [--trials 20] [--variants default,augment_noise] [--save]
         [--table NAME]   # a table beside the main one (variants added later)
+    python studies/reality_gap_training.py --references scripted,uct --trials 100 --save --table references
+
+``--references`` runs controllers that need no training instead (``pistam.evaluation.reality_gap.REFERENCES``),
+``--trials`` trials from the development trial seeds under the same conditions: how much of its clean reward a
+controller that was never trained keeps, beside the variants.
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ import pandas as pd
 from _table import BOOSTING_POLICY, GMM_POLICY, KAPPA_2_POLICY, development_seeds, save  # the same folder
 
 from pistam.config import Config
+from pistam.env.perturbations import FACTORS
+from pistam.evaluation.reality_gap import reality_gap
 from pistam.experiments.heldout import conditions_table, heldout
 
 TITLE = "Which training closes the reality gap?"
@@ -80,6 +87,14 @@ VARIANTS = {
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
 
+def references(names: tuple[str, ...], trials: int, workers: int) -> pd.DataFrame:
+    """The variants' rows for controllers that are not trained (``names``), one "seed" each."""
+    table = reality_gap(Config(), None, references=names, factors=FACTORS, levels=("realistic",), trials=trials,
+                        workers=workers)  # fmt: skip
+    rows = conditions_table(table.assign(algorithm=table["controller"], seed=0))
+    return rows.rename(columns={"algorithm": "variant"}).assign(variant=lambda f: "reference " + f["variant"])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0,1", help="development training seeds")
@@ -89,7 +104,23 @@ def main() -> None:
     parser.add_argument("--out", help="also write each variant's tables under OUT/<variant>")
     parser.add_argument("--save", action="store_true", help="write data/studies/reality_gap_training.*")
     parser.add_argument("--table", default="main", help="the name of the table --save writes (default main)")
+    parser.add_argument("--references", help="comma-separated controllers that need no training, instead")
     args = parser.parse_args()
+    if args.references:
+        out = references(tuple(args.references.split(",")), args.trials, args.workers)
+        print(out.to_string(index=False), flush=True)
+        first = f"{Config().trial_seed:,}".replace(",", " ")
+        seeds_text = f"{args.trials} trials from Δ seed {first} on (controllers not trained)"
+    else:
+        out = variants(args)
+        seeds_text = development_seeds(args.seeds, args.trials)
+    if args.save:
+        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
+             table=args.table, seeds=seeds_text)  # fmt: skip
+
+
+def variants(args: argparse.Namespace) -> pd.DataFrame:
+    """Each variant of ``args.variants`` trained on ``args.seeds`` and its π_N under every condition."""
     seeds = tuple(int(s) for s in args.seeds.split(","))
     frames = []
     for name in args.variants.split(","):
@@ -103,11 +134,7 @@ def main() -> None:
         frames.append(rows)
         print(f"{name}: {time.perf_counter() - start:.0f} s", flush=True)
         print(rows.to_string(index=False), flush=True)
-    out = pd.concat(frames, ignore_index=True)
-    if args.save:
-        seeds_text = development_seeds(args.seeds, args.trials)
-        save("reality_gap_training", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
-             table=args.table, seeds=seeds_text)  # fmt: skip
+    return pd.concat(frames, ignore_index=True)
 
 
 if __name__ == "__main__":
