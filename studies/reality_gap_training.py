@@ -49,7 +49,10 @@ CONCLUSION = (
     " noise on top of the demonstrations completed fewer clean handovers and missed all factors together. π learning"
     " from the demonstrations' pairs beside its searched ones (``policy_prior``), as θ does, completed more clean"
     " handovers than any other variant and met every condition, all factors together among them, on all six seeds;"
-    " the default takes that too."
+    " the default takes that too. The partner's world on top of it kept about the same reward under all factors"
+    " together and completed fewer clean handovers. All factors together cost even the controllers that are not"
+    " trained: the scripted one keeps nearly all of its clean reward under every factor alone and well under the"
+    " target share with them all, losing handovers it never loses to one factor."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
