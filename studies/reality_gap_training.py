@@ -52,7 +52,7 @@ CONCLUSION = (
     " the default takes that too. The partner's world on top of it kept about the same reward under all factors"
     " together and completed fewer clean handovers. All factors together cost even the controllers that are not"
     " trained: the scripted one keeps nearly all of its clean reward under every factor alone and well under the"
-    " target share with them all, losing handovers it never loses to one factor."
+    " target share with them all, completing fewer handovers than under any factor alone."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
