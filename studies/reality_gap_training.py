@@ -9,7 +9,8 @@ here: the default is chosen on these numbers, and reported on those.
 
     python studies/reality_gap_training.py [--seeds 0,1] [--trials 20] [--variants default,augment_noise] [--save]
         [--table NAME]   # a table beside the main one (variants added later)
-    python studies/reality_gap_training.py --references scripted,uct --trials 100 --save --table references
+    python studies/reality_gap_training.py --references stand_still,scripted --trials 100 --save --table references
+    python studies/reality_gap_training.py --references uct --clean-and-all --save --table references_uct
 
 ``--references`` runs controllers that need no training instead (``pistam.evaluation.reality_gap.REFERENCES``),
 ``--trials`` trials from the development trial seeds under the same conditions: how much of its clean reward a
@@ -96,10 +97,11 @@ VARIANTS = {
 """Each variant's changes to ``Config(**GMM_POLICY)``."""
 
 
-def references(names: tuple[str, ...], trials: int, workers: int) -> pd.DataFrame:
-    """The variants' rows for controllers that are not trained (``names``), one "seed" each."""
-    table = reality_gap(Config(), None, references=names, factors=FACTORS, levels=("realistic",), trials=trials,
-                        workers=workers)  # fmt: skip
+def references(names: tuple[str, ...], trials: int, workers: int, *, alone: bool = True) -> pd.DataFrame:
+    """The variants' rows for controllers that are not trained (``names``), one "seed" each: clean, each factor
+    alone (unless ``alone`` is False) and all together."""
+    table = reality_gap(Config(), None, references=names, factors=FACTORS, levels=("realistic",) if alone else (),
+                        trials=trials, workers=workers)  # fmt: skip
     rows = conditions_table(table.assign(algorithm=table["controller"], seed=0))
     return rows.rename(columns={"algorithm": "variant"}).assign(variant=lambda f: "reference " + f["variant"])
 
@@ -114,9 +116,10 @@ def main() -> None:
     parser.add_argument("--save", action="store_true", help="write data/studies/reality_gap_training.*")
     parser.add_argument("--table", default="main", help="the name of the table --save writes (default main)")
     parser.add_argument("--references", help="comma-separated controllers that need no training, instead")
+    parser.add_argument("--clean-and-all", action="store_true", help="with --references: no factor alone")
     args = parser.parse_args()
     if args.references:
-        out = references(tuple(args.references.split(",")), args.trials, args.workers)
+        out = references(tuple(args.references.split(",")), args.trials, args.workers, alone=not args.clean_and_all)
         print(out.to_string(index=False), flush=True)
         first = f"{Config().trial_seed:,}".replace(",", " ")
         seeds_text = f"{args.trials} trials from Δ seed {first} on (controllers not trained)"
