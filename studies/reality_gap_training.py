@@ -51,9 +51,11 @@ CONCLUSION = (
     " from the demonstrations' pairs beside its searched ones (``policy_prior``), as θ does, completed more clean"
     " handovers than any other variant and met every condition, all factors together among them, on all six seeds;"
     " the default takes that too. The partner's world on top of it kept about the same reward under all factors"
-    " together and completed fewer clean handovers. All factors together cost even the controllers that are not"
-    " trained: the scripted one keeps nearly all of its clean reward under every factor alone and well under the"
-    " target share with them all, completing fewer handovers than under any factor alone."
+    " together and completed fewer clean handovers. All factors together cost the scripted controller, which nobody"
+    " trained, as much: it keeps nearly all of its clean reward under every factor alone and well under the target"
+    " share with them all, completing fewer handovers than under any factor alone. UCT as the controller, searching"
+    " the world it acts in from its true state, meets the target there: the reward is there for a controller that"
+    " plans."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
