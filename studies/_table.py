@@ -51,13 +51,18 @@ def code_version() -> tuple[str, bool]:
     return head.stdout.strip(), bool(status.stdout.strip())
 
 
-def development_seeds(seeds: str, trials: int) -> str:
-    """A study's seeds line for development training ``seeds`` (as typed, comma-separated) and ``trials`` trials
-    from the development trial seeds (``Config.trial_seed``)."""
+def development_trials(trials: int) -> str:
+    """``trials`` trials from the development trial seeds (``Config.trial_seed``), as a study's seeds line says."""
     from pistam.config import Config
 
     first = f"{Config().trial_seed:,}".replace(",", " ")
-    return f"development training seeds {seeds}, {trials} trials from Δ seed {first} on"
+    return f"{trials} trials from Δ seed {first} on"
+
+
+def development_seeds(seeds: str, trials: int) -> str:
+    """A study's seeds line for development training ``seeds`` (as typed, comma-separated) and ``trials`` trials
+    from the development trial seeds (``development_trials``)."""
+    return f"development training seeds {seeds}, {development_trials(trials)}"
 
 
 def table_file(study: str, name: str) -> str:

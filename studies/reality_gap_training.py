@@ -23,7 +23,14 @@ import argparse
 import time
 
 import pandas as pd
-from _table import BOOSTING_POLICY, GMM_POLICY, KAPPA_2_POLICY, development_seeds, save  # the same folder
+from _table import (  # the same folder
+    BOOSTING_POLICY,
+    GMM_POLICY,
+    KAPPA_2_POLICY,
+    development_seeds,
+    development_trials,
+    save,
+)
 
 from pistam.config import Config
 from pistam.env.perturbations import FACTORS
@@ -123,8 +130,7 @@ def main() -> None:
     if args.references:
         out = references(tuple(args.references.split(",")), args.trials, args.workers, alone=not args.clean_and_all)
         print(out.to_string(index=False), flush=True)
-        first = f"{Config().trial_seed:,}".replace(",", " ")
-        seeds_text = f"{args.trials} trials from Δ seed {first} on (controllers not trained)"
+        seeds_text = f"{development_trials(args.trials)} (controllers not trained)"
     else:
         out = variants(args)
         seeds_text = development_seeds(args.seeds, args.trials)

@@ -146,9 +146,10 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         wide = np.zeros(len(dataset), dtype=bool)
         wide[uct] = wide_steps_mask(config, dataset["t"].to_numpy()[uct], near=config.policy_data == "delta")
         rows = rows & ~wide
-    if config.policy_prior and config.prior != "random":
+    prior_knowledge = config.prior != "random"  # D0 of prior knowledge, not random labels
+    if config.policy_prior and prior_knowledge:
         rows = rows | ~uct
-    theta_rows = searched if config.theta_data == "searched" and config.prior == "random" else every
+    theta_rows = searched if config.theta_data == "searched" and not prior_knowledge else every
     policy_x, policy_y = augmented(x[rows], y[rows], dataset, rows & uct, list(FEATURE_NAMES),
                                    latency=config.augment_latency, noise=config.augment_noise,
                                    rng=augment_rng(config.seed, iteration))  # fmt: skip
@@ -170,7 +171,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         reg_covar=config.reg_covar,
         encoding=config.theta_encoding,
         joint=config.affordance == "joint",
-        shrinkage=0.0 if iteration == 0 and config.prior != "random" else config.theta_shrinkage,
+        shrinkage=0.0 if iteration == 0 and prior_knowledge else config.theta_shrinkage,
         seed=theta_seed(config.seed, iteration),
     )
     return policy, theta
