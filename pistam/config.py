@@ -28,6 +28,7 @@ QUICK = dict(
     d0_walk=4,
     trials=2,
     trial_steps=15,
+    policy_estimators=20,
 )
 """The sizes ``--quick`` shrinks a preset to: a few seconds per algorithm (tests, smoke runs)."""
 
@@ -211,6 +212,9 @@ class Config:
     policy_reg_covar: float = 1e-2
     """Covariance regularisation of the GMM policy's Gaussians, in standardised feature units. Paper: silent.
     Study: docs/studies/policy-classifier.md."""
+    policy_estimators: int = 100
+    """Trees of the scikit-learn policies: boosting iterations of "hist_gradient_boosting" (each grows one tree
+    per class) or trees of "random_forest". Paper: silent. Study: docs/studies/policy-classifier.md."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search. Paper: silent."""
     physics_timestep: float = 0.004

@@ -62,6 +62,7 @@ INT_BOUNDS: dict[str, tuple[int, int]] = {
     "trial_steps": (1, 10_000),
     "k_max": (1, 50),
     "policy_k_max": (1, 50),
+    "policy_estimators": (1, 10_000),
     "max_steps": (1, 100_000),
     "afforded_top": (0, 27),
     "physics_substeps": (1, 1_000),

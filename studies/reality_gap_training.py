@@ -96,6 +96,18 @@ VARIANTS = {
         "policy_prior": True,
         "rollin_world": "partner",
     },
+    "hgb_demonstrations_policy_prior_randomised": {
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+    },
+    "hgb_demonstrations_policy_prior_augment_noise": {
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "augment_noise": 2,
+    },
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,
         "prior": "demonstrations",

@@ -253,6 +253,8 @@ def test_make_policy_passes_its_parameters_on():
         "balanced",
         3,
     )
+    for name, size in (("random_forest", "n_estimators"), ("hist_gradient_boosting", "max_iter")):
+        assert getattr(make_policy(name, estimators=7).named_steps["classify"], size) == 7
     with pytest.raises(ValueError, match="policy must be one of"):
         make_policy("svm")
     with pytest.raises(ValueError, match="class_weight must be one of"):

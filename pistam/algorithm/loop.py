@@ -160,6 +160,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         k_max=config.policy_k_max,
         reg_covar=config.policy_reg_covar,
         class_weight=config.class_weight,
+        estimators=config.policy_estimators,
         random_state=policy_seed(config.seed, iteration),
     ).fit(policy_x, policy_y)
     theta = fit_theta(

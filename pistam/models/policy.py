@@ -282,13 +282,15 @@ def make_policy(
     k_max: int = DEFAULTS.policy_k_max,
     reg_covar: float = DEFAULTS.policy_reg_covar,
     class_weight: str = DEFAULTS.class_weight,
+    estimators: int = DEFAULTS.policy_estimators,
     random_state: int = 0,
 ):
     """An unfitted classifier π whose ``fit``/``predict`` take raw states ``(n, 36)`` (defaults: the default
     run's, ``DEFAULTS``).
 
     ``class_weight`` "none" or "balanced" (``CLASS_WEIGHTS``): see ``GMMPolicy``; the scikit-learn classifiers
-    take it as their own ``class_weight`` (None for "none").
+    take it as their own ``class_weight`` (None for "none"); ``estimators`` is their size (``Config``'s
+    ``policy_estimators``: boosting iterations or the forest's trees).
     """
     if class_weight not in CLASS_WEIGHTS:
         raise ValueError(f"class_weight must be one of {CLASS_WEIGHTS}, got {class_weight!r}")
@@ -305,13 +307,13 @@ def make_policy(
         from sklearn.ensemble import RandomForestClassifier
 
         classifier = RandomForestClassifier(
-            n_estimators=100, min_samples_leaf=2, class_weight=sklearn_weight, random_state=random_state
+            n_estimators=estimators, min_samples_leaf=2, class_weight=sklearn_weight, random_state=random_state
         )
     elif name == "hist_gradient_boosting":
         from sklearn.ensemble import HistGradientBoostingClassifier
 
         classifier = HistGradientBoostingClassifier(
-            max_iter=100, learning_rate=0.1, class_weight=sklearn_weight, random_state=random_state
+            max_iter=estimators, learning_rate=0.1, class_weight=sklearn_weight, random_state=random_state
         )
     else:
         raise ValueError(f"policy must be one of {CLASSIFIERS}, got {name!r}")
