@@ -153,7 +153,7 @@ def _add_other_commands(sub) -> None:
 
 def _add_heldout(sub, presets) -> None:
     """The parser of heldout."""
-    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES, PRIORS
+    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES, PRIORS, ROLLIN_WORLDS
 
     ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
                         "perturbations; IQMs with bootstrap intervals")  # fmt: skip
@@ -173,6 +173,8 @@ def _add_heldout(sub, presets) -> None:
     ho.add_argument("--prior", choices=PRIORS, help="D0 (default: the base config's)")
     ho.add_argument("--policy-prior", action=argparse.BooleanOptionalAction,
                     help="whether π keeps a prior D0's pairs (default: the base config's)")  # fmt: skip
+    ho.add_argument("--rollin-world", choices=ROLLIN_WORLDS,
+                    help="the world of the roll-ins and their searches (default: the base config's)")  # fmt: skip
     ho.add_argument("--seeds", help="comma-separated training seeds (default: pistam.seeds.HELD_OUT_SEEDS)")
     ho.add_argument("--development", action="store_true", help="the development seeds instead: training seeds 0,1 "
                     "and trials from the config's trial_seed (for choosing settings)")  # fmt: skip

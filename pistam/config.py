@@ -164,7 +164,7 @@ class Config:
     step of latency) and a step may repeat the previous action, so the roll-ins reach the states a learner with a
     real robot's sensors reaches; each search starts from the true state. Needs ``rollin_expert`` > 0.
     Paper: "none". Study: docs/studies/reality_gap_training.md."""
-    rollin_world: str = "nominal"
+    rollin_world: str = "randomised"
     """The world of each roll-in episode and of every search along it: "nominal" (the simulator as it is),
     "randomised" (masses, actuators, friction, the partner and the start drawn at their realistic levels of
     ``pistam.env.perturbations.LEVELS``: domain randomisation, Tobin et al. 2017) or "partner" (the partner's

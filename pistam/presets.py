@@ -68,7 +68,7 @@ SETTINGS: dict[str, Setting] = {
     "rollins_near": Setting(0, "rollins-near", "near starts label head-up close to the ball"),
     "near_distance": Setting(study="rollins-near"),
     "rollin_noise": Setting("none", "reality_gap_training"),
-    "rollin_world": Setting("nominal", "reality_gap_training"),
+    "rollin_world": Setting("nominal", "reality_gap_training", "all factors together cost more than each alone"),
     "rollin_world_share": Setting(study="reality_gap_training"),
     "augment_noise": Setting(0, "reality_gap_training"),
     "augment_latency": Setting(0, "reality_gap_training"),

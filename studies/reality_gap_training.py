@@ -88,7 +88,7 @@ VARIANTS = {
         "rollin_world_share": 0.75,
     },
     "hgb_demonstrations_rollin_noise": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollin_noise": "realistic"},
-    "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},  # Config()
+    "hgb_demonstrations_policy_prior": {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True},
     "hgb_demonstrations_rollins_22": {**KAPPA_2_POLICY, "prior": "demonstrations", "rollins": 22},  # 12 from Δ
     "hgb_demonstrations_policy_prior_partner": {
         **KAPPA_2_POLICY,
@@ -96,7 +96,7 @@ VARIANTS = {
         "policy_prior": True,
         "rollin_world": "partner",
     },
-    "hgb_demonstrations_policy_prior_randomised": {
+    "hgb_demonstrations_policy_prior_randomised": {  # Config()
         **KAPPA_2_POLICY,
         "prior": "demonstrations",
         "policy_prior": True,

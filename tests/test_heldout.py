@@ -88,10 +88,11 @@ def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):
     other = tmp_path / "other"
     flags = ["--policy", "random_forest", "--mirror", "both", "--latency-compensation", "none"]
     flags += ["--theta-shrinkage", "10", "--prior", "random", "--no-policy-prior", "--factors", "", "--workers", "1"]
+    flags += ["--rollin-world", "partner"]
     flags += ["--out", str(other)]
     assert main(["heldout", "--quick", "--seeds", "3", "--algorithms", "pistam", *flags]) == 0
     written = json.loads((other / "heldout.json").read_text())["config_hash"]
     named = Config.quick(policy="random_forest", mirror="both", latency_compensation="none", theta_shrinkage=10.0)
-    named = named.replace(prior="random", policy_prior=False)
+    named = named.replace(prior="random", policy_prior=False, rollin_world="partner")
     assert written == config_hash(named)
     assert written != config_hash(Config.quick())

@@ -447,7 +447,9 @@ class _RollinLog(Observer):
 def test_an_expert_led_rollin_steps_with_the_previous_search_and_is_the_same_on_two_workers():
     """rollin_expert = 1: every step after a roll-in's first takes the search's a*_1 at the state before it;
     the roll-ins run on the workers with their own Generators, so two workers give the same run."""
-    config = Config.quick(rollins=2, rollin_steps=4, iterations=1, rollin_expert=1.0, record=False)
+    config = Config.quick(
+        rollins=2, rollin_steps=4, iterations=1, rollin_expert=1.0, record=False, rollin_world="nominal"
+    )
     log = _RollinLog()
     one = run(config, "pistam", progress=False, observer=log)
     led = [(t, log.steps[(1, t)] == log.first[(1, t - 1)]) for t in range(1, 9) if (t - 1) % config.rollin_steps != 0]
@@ -468,7 +470,9 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     from pistam.env import FEATURE_INDEX
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3, policy_data="searched")  # π learns from the wide roll-ins
+    wide = Config.quick(
+        rollin_lateral=0.3, policy_data="searched", rollin_world="nominal"
+    )  # π learns from the wide roll-ins
     env = wide.make_env()
     y, x, yaw = (FEATURE_INDEX[n] for n in ("base_y", "base_x", "base_yaw"))
     lateral = []
@@ -499,7 +503,7 @@ def test_rollins_wide_widens_only_the_last_rollins_of_an_iteration():
     from pistam.env import FEATURE_INDEX
     from pistam.seeds import start_seed
 
-    wide = Config.quick(rollin_lateral=0.3, rollins=3, policy_data="searched")
+    wide = Config.quick(rollin_lateral=0.3, rollins=3, policy_data="searched", rollin_world="nominal")
     assert [is_wide(wide, k) for k in range(3)] == [True] * 3
     assert [is_wide(wide.replace(rollins_wide=1), k) for k in range(3)] == [False, False, True]
     assert [is_wide(wide.replace(rollins_wide=0), k) for k in range(3)] == [False] * 3
@@ -529,7 +533,9 @@ def test_wide_steps_shortens_the_wide_rollins_and_keeps_every_rollin_s_t():
     roll-in paths and on two workers."""
     from pistam.algorithm.rollin import n_rollin_steps, rollin_times
 
-    config = Config.quick(rollin_lateral=0.3, rollins=3, rollins_wide=1, wide_steps=2, rollin_steps=4)
+    config = Config.quick(
+        rollin_lateral=0.3, rollins=3, rollins_wide=1, wide_steps=2, rollin_steps=4, rollin_world="nominal"
+    )
     assert [list(rollin_times(config, k)) for k in range(3)] == [[1, 2, 3, 4], [5, 6, 7, 8], [9, 10]]
     assert n_rollin_steps(config) == 10 and n_rollin_steps(config.replace(wide_steps=None)) == 12
     expected = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]

@@ -33,10 +33,10 @@ class _Log(Observer):
 
 
 def _run(**changes):
-    """A quick run from a random D0, so that what π_0 samples depends on what it sees: π_0 of the default's
-    demonstrations takes the same actions through the realistic noise on a run this short."""
+    """A quick run in the nominal world from a random D0, so that what π_0 samples depends on what it sees: π_0 of
+    the default's demonstrations takes the same actions through the realistic noise on a run this short."""
     log = _Log()
-    changes = {"prior": "random", **changes}
+    changes = {"prior": "random", "rollin_world": "nominal", **changes}
     config = Config.quick(rollins=2, rollin_steps=4, iterations=1, record=False, algorithms=("pistam",), **changes)
     return run(config, "pistam", progress=False, observer=log), log
 
@@ -46,9 +46,10 @@ def nominal():
     return _run()
 
 
-def test_the_levers_split_the_factors_and_are_off_by_default():
+def test_the_levers_split_the_factors_and_the_default_randomises_the_world_alone():
     assert set(SENSING) | set(WORLD) == set(FACTORS) and not set(SENSING) & set(WORLD)
-    assert rollin_perturbation(Config(), 0).active == ()
+    assert rollin_perturbation(Config.paper(), 0).active == ()
+    assert rollin_perturbation(Config(), 0).active == tuple(f for f in FACTORS if f in WORLD)
     noisy = rollin_perturbation(Config(rollin_noise="realistic"), 0)
     assert noisy.active == tuple(f for f in FACTORS if f in SENSING)
     assert noisy.latency == LEVELS["latency"].realistic

@@ -115,7 +115,9 @@ def condition_value(factor: str, perturbation: Perturbation) -> float:
     return float(getattr(perturbation, factor)) if factor in FACTORS else float("nan")
 
 
-def _trials(name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int) -> list:
+def controller_trials(
+    name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int
+) -> list:
     """(reward, success, steps) of ``trials`` trials of one controller under one perturbation."""
 
     def act_for(env, k):
@@ -156,7 +158,7 @@ def reality_gap(
     suite = conditions(factors, levels)
     tasks = [(job, condition) for job in jobs for condition in suite]
     with engine(workers, dask) as pool:
-        results = pool.map(_trials, [(job[0] if job[3] is None else "pi", config, c[2], job[3], trials)
+        results = pool.map(controller_trials, [(job[0] if job[3] is None else "pi", config, c[2], job[3], trials)
                                      for job, c in tasks])  # fmt: skip
     rows = []
     for (job, (factor, level, perturbation)), outcome in zip(tasks, results, strict=True):

@@ -1,0 +1,89 @@
+"""Which factors make all realistic factors together cost what they cost?
+
+Every factor alone at its realistic level leaves π-STAM's π_3 nearly its clean reward; all of them together take
+more. This runs a trained run's last π of each algorithm and the scripted controller from the development trial
+seeds (``Config.trial_seed`` + k) under all realistic factors, under all of them but one (for each factor), all but
+one group (``pistam.env.perturbations.GROUPS``: sensing, acting, partner, start) and each group alone. A factor
+whose removal gives back most of the loss is where training should look; a loss that no removal gives back is
+spread over the factors. Nothing is trained: the run folder is read as it is (the held-out seeds are not touched).
+
+    python studies/reality_gap_factors.py [RUN] [--trials 20] [--workers 2] [--save]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pandas as pd
+from _table import development_trials, save  # the same folder
+
+from pistam.config import Config
+from pistam.env.perturbations import FACTORS, GROUPS, Perturbation
+from pistam.evaluation.reality_gap import controller_trials, controllers
+from pistam.experiments.heldout import COLUMNS, conditions_table
+from pistam.parallel import engine
+
+TITLE = "Where all factors together lose their reward"
+QUESTION = (
+    "Under all realistic factors together, how much of the clean reward does each factor, and each group of"
+    " factors, take: what comes back when it alone is left out?"
+)
+CONCLUSION = (
+    "No single factor and no single group: leaving any one factor out gives back a small part of the loss under"
+    " all of them, the sensing noises on the ball's bearing and distance the most, and each group alone costs"
+    " less than all together. The loss is spread over the factors acting at once, for the learned policies and"
+    " for the scripted controller alike, so a lever aimed at one factor cannot close it."
+)
+CAPTION = "The run's last π of each algorithm and the scripted controller: IQM [95 % CI], mean, × clean, handovers"
+
+
+def suite() -> list[tuple[str, Perturbation]]:
+    """(condition, perturbation): clean, all, all but each factor, all but each group, each group alone."""
+    found = [("clean", Perturbation()), ("all", Perturbation.at("realistic", FACTORS))]
+    found += [(f"all but {f}", Perturbation.at("realistic", tuple(x for x in FACTORS if x != f))) for f in FACTORS]
+    for group, members in GROUPS.items():
+        kept = tuple(x for x in FACTORS if x not in members)
+        found += [(f"all but {group}", Perturbation.at("realistic", kept))]
+    found += [(f"{group} alone", Perturbation.at("realistic", members)) for group, members in GROUPS.items()]
+    return found
+
+
+def measure(run: Path, trials: int, workers: int) -> pd.DataFrame:
+    """One row per controller, condition and trial (``heldout.COLUMNS``, the controller as the algorithm)."""
+    config = Config.load(run / "config.json")
+    jobs = controllers(run, ("scripted",))
+    tasks = [(job, condition) for job in jobs for condition in suite()]
+    with engine(workers, None) as pool:
+        outcomes = pool.map(controller_trials, [(job[0] if job[3] is None else "pi", config, c[1], job[3], trials)
+                                      for job, c in tasks])  # fmt: skip
+    rows = []
+    for (job, (condition, _)), outcome in zip(tasks, outcomes, strict=True):
+        rows += [(config.seed, job[0], condition, "realistic" if condition != "clean" else "clean", float("nan"), k,
+                  config.trial_seed + k, float(reward), bool(success), int(steps))
+                 for k, (reward, success, steps) in enumerate(outcome)]  # fmt: skip
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", nargs="?", default="data/runs/reproduce", type=Path, help="a trained run folder")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--save", action="store_true", help="write data/studies/reality_gap_factors.*")
+    args = parser.parse_args()
+    table = conditions_table(measure(args.run, args.trials, args.workers))
+    out = table.rename(columns={"algorithm": "controller", "factor": "condition"}).drop(
+        columns=["level", "seeds", "target_met"]
+    )
+    all_mean = out[out["condition"] == "all"].set_index("controller")["reward_mean"]
+    out["given_back"] = out["reward_mean"] - out["controller"].map(all_mean)
+    print(out.to_string(index=False))
+    if args.save:
+        seeds = f"the run's training seed ({args.run}/config.json), {development_trials(args.trials)}"
+        save("reality_gap_factors", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
+             seeds=seeds)  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
