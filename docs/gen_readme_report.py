@@ -11,11 +11,13 @@ files is left as it is):
 - ``heldout``: the held-out headline (``pistam.experiments.heldout.report``) regenerated from the tables in
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
   the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_gmm``:
-  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π, docs/results.md alone), ``heldout_theta_d0``
-  from ``data/heldout-theta-d0/`` (π without D0's pairs, the default before ``policy_prior``), ``heldout_random_d0``
-  (docs/results.md alone) from ``data/heldout-random-d0/`` (a random D0, the default before the scripted
-  demonstrations) and ``heldout_kappa10`` (docs/results.md alone) from ``data/heldout-kappa10/`` (gradient
-  boosting with θ's κ = 10, the default before κ = 2).
+  the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π, docs/results.md alone),
+  ``heldout_nominal_world`` from ``data/heldout-nominal-world/`` (the roll-ins in the nominal world, the default
+  before randomised worlds), ``heldout_theta_d0`` (docs/results.md alone) from ``data/heldout-theta-d0/`` (π
+  without D0's pairs, the default before ``policy_prior``), ``heldout_random_d0`` (docs/results.md alone) from
+  ``data/heldout-random-d0/`` (a random D0, the default before the scripted demonstrations) and
+  ``heldout_kappa10`` (docs/results.md alone) from ``data/heldout-kappa10/`` (gradient boosting with θ's κ = 10,
+  the default before κ = 2).
 - ``deviations``: one row per ``Config`` field whose default differs from ``Config.paper()``, with the
   paper's value, the default, the reason and the study page (``pistam.config.deviations()``).
   Written into README.md (links relative to the repository root) and docs/deviations.md (relative to docs/).
@@ -44,25 +46,29 @@ HELDOUT_BLOCKS = {
     "heldout": (HELDOUT, "`make heldout` (`pistam heldout --out data/heldout`)"),
     "heldout_gmm": (
         ROOT / "data" / "heldout-gmm",
-        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --out "
-        "data/heldout-gmm`)",
+        "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random "
+        "--rollin-world nominal --out data/heldout-gmm`)",
+    ),
+    "heldout_nominal_world": (
+        ROOT / "data" / "heldout-nominal-world",
+        "`make heldout` when the roll-ins ran in the nominal world (now `pistam heldout --rollin-world nominal`)",
     ),
     "heldout_theta_d0": (
         ROOT / "data" / "heldout-theta-d0",
-        "`make heldout` when π left D0's pairs to θ (now `pistam heldout --no-policy-prior`)",
+        "`make heldout` when π left D0's pairs to θ (now `pistam heldout --no-policy-prior --rollin-world nominal`)",
     ),
     "heldout_random_d0": (
         ROOT / "data" / "heldout-random-d0",
-        "`make heldout` when D0 was random by default (now `pistam heldout --prior random`)",
+        "`make heldout` when D0 was random by default (now `pistam heldout --prior random --rollin-world nominal`)",
     ),
     "heldout_kappa10": (
         ROOT / "data" / "heldout-kappa10",
         "`pistam heldout --theta-shrinkage 10 --prior random --out data/heldout-kappa10` "
-        "(gradient boosting, θ's κ = 10)",
+        "(gradient boosting, θ's κ = 10; the roll-ins then in the nominal world, now `--rollin-world nominal`)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
-README_HELDOUT = ("heldout", "heldout_theta_d0")
+README_HELDOUT = ("heldout", "heldout_nominal_world")
 """The held-out blocks README.md shows (docs/results.md shows every one)."""
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"

@@ -14,7 +14,10 @@
 # (`wide_steps` steps) whose pairs only θ learns from: six from starts up to 25 cm to the side and four from
 # near the ball, head at rest (`Config.rollins`, `rollin_lateral`, `rollins_wide`, `rollins_near`,
 # `wide_steps`, `policy_data = "delta"`): the affordance maps then cover the cells beside and close to the
-# ball, while π learns where the trials start. θ_0 is fitted on D0, the scripted controller's example episodes
+# ball, while π learns where the trials start. Each roll-in, and every search along it, runs in a world of its
+# own: masses, actuators, friction, the partner and the start drawn at realistic levels (`Config.rollin_world
+# = "randomised"`, domain randomisation; `"nominal"` is the paper's), so π also learns what a real robot meets.
+# θ_0 is fitted on D0, the scripted controller's example episodes
 # (`prior = "demonstrations"`), which π keeps learning from beside its searched pairs (`policy_prior`), as θ
 # does; so θ decides from the first iteration on, with ε_i = ε / i, and π-STAM expands
 # fewer states than the baseline. With the paper's random D0 (`prior = "random"`) π-STAM's first iteration

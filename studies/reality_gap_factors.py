@@ -30,10 +30,13 @@ QUESTION = (
     " factors, take: what comes back when it alone is left out?"
 )
 CONCLUSION = (
-    "No single factor and no single group: leaving any one factor out gives back a small part of the loss under"
-    " all of them, the sensing noises on the ball's bearing and distance the most, and each group alone costs"
-    " less than all together. The loss is spread over the factors acting at once, for the learned policies and"
-    " for the scripted controller alike, so a lever aimed at one factor cannot close it."
+    "On the default run's trials π-STAM's π_3 keeps nearly its clean reward under all factors together, and"
+    " leaving out any one factor or group changes that by less than the trials' spread. The baseline's π_3 and the"
+    " scripted controller lose more there, and leaving the sensing factors out gives back most of it; of single"
+    " factors, latency gives back the most to both, and the hand's drift to the scripted controller. Each group"
+    " alone costs less than all of them together. One training seed and twenty trials: most single-factor"
+    " differences lie within the intervals, and the held-out seeds (docs/results.md) are where the reward under"
+    " all factors together is measured."
 )
 CAPTION = "The run's last π of each algorithm and the scripted controller: IQM [95 % CI], mean, × clean, handovers"
 

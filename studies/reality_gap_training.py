@@ -62,7 +62,8 @@ CONCLUSION = (
     " trained, as much: it keeps nearly all of its clean reward under every factor alone and well under the target"
     " share with them all, completing fewer handovers than under any factor alone. UCT as the controller, searching"
     " the world it acts in from its true state, meets the target there: the reward is there for a controller that"
-    " plans."
+    " plans. The whole randomised world in the roll-ins on top of the demonstrations' pairs raised the reward under"
+    " all factors together, with more handovers there, at about the same clean reward; the default takes that too."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {

@@ -376,12 +376,12 @@ def test_the_default_runs_theta_3_holds_the_papers_statements_over_the_5_cm_grid
     # κ = 10 at 18, the GMM's and gradient boosting's)
     assert rows["body_forward_near"]["holds_where_world"] == rows["body_forward_near"]["world_cells"] == 18
     assert rows["body_forward_far"]["world_cells"] == 18 and rows["body_forward_far"]["holds_where_world"] >= 16
-    # and beyond them at most of the far cells (the default: 33 of 36; a random D0 with κ = 2: 24; κ = 10: 30 with
-    # gradient boosting, 34 with the GMM)
+    # and beyond them at most of the far cells (the default: 36 of 36; in the nominal world 33; a random D0 with
+    # κ = 2: 24; κ = 10: 30 with gradient boosting, 34 with the GMM)
     assert rows["body_forward_far"]["holds"] >= 0.65 * rows["body_forward_far"]["cells"]
     assert rows["body_forward_near"]["holds"] == rows["body_forward_near"]["cells"]
     # head-right on the left and head-up close: at most (not all) of the cells where the world makes them true (the
-    # default: 45 of 50 and 7 of 8; π without D0's pairs, policy_prior False: 38 of 50 and 6 of 8, at the bound; a
-    # random D0 with κ = 2: 45 of 50 and 8 of 8)
+    # default: 45 of 50 and 8 of 8; in the nominal world 45 of 50 and 7 of 8; π without D0's pairs, policy_prior
+    # False: 38 of 50 and 6 of 8, at the bound; a random D0 with κ = 2: 45 of 50 and 8 of 8)
     assert rows["head_right_left"]["holds_where_world"] >= 0.75 * rows["head_right_left"]["world_cells"]
     assert rows["head_up_close"]["holds_where_world"] >= 0.75 * rows["head_up_close"]["world_cells"]

@@ -169,7 +169,7 @@ def misses(rows: pd.DataFrame, algorithm: str = "pistam") -> str:
     targets, and each miss with its numbers."""
     rows = rows[(rows["algorithm"] == algorithm) & (rows["factor"] != "clean")]
     missed = rows[~rows["target_met"]]
-    named = "; ".join(f"{r.factor} {r.of_clean:.2f}× and {r.handovers:.0%}" for r in missed.itertuples())
+    named = "; ".join(f"{r.factor} {r.of_clean:.3f}× and {r.handovers:.0%}" for r in missed.itertuples())
     met = f"{len(rows) - len(missed)} of {len(rows)} perturbed conditions"
     tail = f"; missed: {named}." if named else "."
     return f"{algorithm} meets ≥ {KEEP}× its clean reward with ≥ {HANDOVERS:.0%} handovers in {met}{tail}"
