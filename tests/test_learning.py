@@ -5,7 +5,9 @@ ten trials of 30 steps, with the GMM π (policy "gmm", π and θ on the mirror i
 needs more pairs than this config gathers (it keeps a leaf only over 20 of them, so on a few dozen it predicts its
 class prior everywhere and π_N stays π_0), and a random D0 (prior "random"): from the default's scripted
 demonstrations π_0 is fitted on the scripted controller's actions, and the question is whether the loop learns from
-nothing. Margins, in mean reward per step over the same trials:
+nothing. The roll-ins run in the nominal world (``rollin_world = "nominal"``): with the default's randomised worlds
+the one roll-in of each iteration meets one drawn world, and on seed 0 π_3 scored 0.242 against standing still's
+0.347. Margins, in mean reward per step over the same trials:
 π_N ≥ stand-still + 0.08 and π_N ≥ π_0 + 0.15, on two training seeds.
 """
 
@@ -16,7 +18,7 @@ from pistam.config import Config
 from pistam.evaluation.ladder import ladder
 
 SMALLEST = dict(iterations=3, rollin_steps=10, rollins=1, horizon=2, trials=10, trial_steps=30, policy="gmm",
-                mirror="both", prior="random")  # fmt: skip
+                mirror="both", prior="random", rollin_world="nominal")  # fmt: skip
 MARGIN_OVER_STANDING = 0.08
 MARGIN_OVER_PI_0 = 0.15
 

@@ -50,7 +50,7 @@ def test_the_levers_split_the_factors_and_the_default_randomises_the_world_alone
     assert set(SENSING) | set(WORLD) == set(FACTORS) and not set(SENSING) & set(WORLD)
     assert rollin_perturbation(Config.paper(), 0).active == ()
     assert rollin_perturbation(Config(), 0).active == tuple(f for f in FACTORS if f in WORLD)
-    noisy = rollin_perturbation(Config(rollin_noise="realistic"), 0)
+    noisy = rollin_perturbation(Config(rollin_noise="realistic", rollin_world="nominal"), 0)
     assert noisy.active == tuple(f for f in FACTORS if f in SENSING)
     assert noisy.latency == LEVELS["latency"].realistic
     both = rollin_perturbation(Config(rollin_noise="realistic", rollin_world="randomised"), 0)
