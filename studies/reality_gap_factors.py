@@ -31,12 +31,13 @@ QUESTION = (
 )
 CONCLUSION = (
     "On the default run's trials π-STAM's π_3 keeps nearly its clean reward under all factors together, and"
-    " leaving out any one factor or group changes that by less than the trials' spread. The baseline's π_3 and the"
-    " scripted controller lose more there, and leaving the sensing factors out gives back most of it; of single"
-    " factors, latency gives back the most to both, and the hand's drift to the scripted controller. Each group"
-    " alone costs less than all of them together. One training seed and twenty trials: most single-factor"
-    " differences lie within the intervals, and the held-out seeds (docs/results.md) are where the reward under"
-    " all factors together is measured."
+    " leaving out a factor or a group raises it nowhere beyond the trials' spread; leaving out the turned start"
+    " even lowers it, since each removal changes the trials themselves. The baseline's π_3 and the scripted"
+    " controller lose more there, and leaving the sensing factors out gives back most of it; of single factors,"
+    " latency gives back the most to the baseline's π_3, and the hand's drift, then latency, to the scripted"
+    " controller. For those two each group alone costs less than all of them together. One training seed and"
+    " twenty trials: the held-out seeds (docs/results.md) are where the reward under all factors together is"
+    " measured."
 )
 CAPTION = "The run's last π of each algorithm and the scripted controller: IQM [95 % CI], mean, × clean, handovers"
 
