@@ -103,6 +103,13 @@ VARIANTS = {
         "policy_prior": True,
         "rollin_world": "randomised",
     },
+    "hgb_demonstrations_policy_prior_randomised_rollins_22": {  # 12 roll-ins from Δ
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "rollins": 22,
+    },
     "hgb_demonstrations_policy_prior_augment_noise": {
         **KAPPA_2_POLICY,
         "prior": "demonstrations",
