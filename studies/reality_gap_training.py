@@ -64,6 +64,8 @@ CONCLUSION = (
     " the world it acts in from its true state, meets the target there: the reward is there for a controller that"
     " plans. The whole randomised world in the roll-ins on top of the demonstrations' pairs raised the reward under"
     " all factors together, with more handovers there, at about the same clean reward; the default takes that too."
+    " Twelve roll-ins from Δ in the randomised worlds instead of six completed far fewer clean handovers, with a"
+    " long tail of failed trials, and lowered the reward under all factors together."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
