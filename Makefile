@@ -17,8 +17,7 @@ heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
 # The same with the GMM π (θ and π on the mirror images, κ = 10, a random D0 and the nominal world, as it was
-# measured with), into
-# data/heldout-gmm/.
+# measured with), into data/heldout-gmm/.
 heldout-gmm: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --rollin-world nominal --out data/heldout-gmm
 

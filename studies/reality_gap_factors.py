@@ -20,9 +20,8 @@ from _table import development_trials, save  # the same folder
 
 from pistam.config import Config
 from pistam.env.perturbations import FACTORS, GROUPS, Perturbation
-from pistam.evaluation.reality_gap import controller_trials, controllers
+from pistam.evaluation.reality_gap import reality_gap
 from pistam.experiments.heldout import COLUMNS, conditions_table
-from pistam.parallel import engine
 
 TITLE = "Where all factors together lose their reward"
 QUESTION = (
@@ -42,31 +41,25 @@ CONCLUSION = (
 CAPTION = "The run's last π of each algorithm and the scripted controller: IQM [95 % CI], mean, × clean, handovers"
 
 
-def suite() -> list[tuple[str, Perturbation]]:
-    """(condition, perturbation): clean, all, all but each factor, all but each group, each group alone."""
-    found = [("clean", Perturbation()), ("all", Perturbation.at("realistic", FACTORS))]
-    found += [(f"all but {f}", Perturbation.at("realistic", tuple(x for x in FACTORS if x != f))) for f in FACTORS]
-    for group, members in GROUPS.items():
-        kept = tuple(x for x in FACTORS if x not in members)
-        found += [(f"all but {group}", Perturbation.at("realistic", kept))]
-    found += [(f"{group} alone", Perturbation.at("realistic", members)) for group, members in GROUPS.items()]
+def suite() -> list[tuple[str, str, Perturbation]]:
+    """(condition, level, perturbation): clean, all, all but each factor, all but each group, each group alone."""
+
+    def realistic(name: str, factors: tuple[str, ...]) -> tuple[str, str, Perturbation]:
+        return (name, "realistic", Perturbation.at("realistic", factors))
+
+    found = [("clean", "clean", Perturbation()), realistic("all", FACTORS)]
+    found += [realistic(f"all but {f}", tuple(x for x in FACTORS if x != f)) for f in FACTORS]
+    found += [realistic(f"all but {g}", tuple(x for x in FACTORS if x not in m)) for g, m in GROUPS.items()]
+    found += [realistic(f"{g} alone", m) for g, m in GROUPS.items()]
     return found
 
 
 def measure(run: Path, trials: int, workers: int) -> pd.DataFrame:
     """One row per controller, condition and trial (``heldout.COLUMNS``, the controller as the algorithm)."""
     config = Config.load(run / "config.json")
-    jobs = controllers(run, ("scripted",))
-    tasks = [(job, condition) for job in jobs for condition in suite()]
-    with engine(workers, None) as pool:
-        outcomes = pool.map(controller_trials, [(job[0] if job[3] is None else "pi", config, c[1], job[3], trials)
-                                      for job, c in tasks])  # fmt: skip
-    rows = []
-    for (job, (condition, _)), outcome in zip(tasks, outcomes, strict=True):
-        rows += [(config.seed, job[0], condition, "realistic" if condition != "clean" else "clean", float("nan"), k,
-                  config.trial_seed + k, float(reward), bool(success), int(steps))
-                 for k, (reward, success, steps) in enumerate(outcome)]  # fmt: skip
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+    table = reality_gap(config, run, references=("scripted",), suite=suite(), trials=trials, workers=workers)
+    table = table.rename(columns={"seed": "trial_seed"}).assign(seed=config.seed, algorithm=table["controller"])
+    return table[list(COLUMNS)]
 
 
 def main() -> None:

@@ -470,9 +470,8 @@ def test_rollin_lateral_widens_only_the_lateral_offset_of_the_rollin_starts():
     from pistam.env import FEATURE_INDEX
     from pistam.seeds import start_seed
 
-    wide = Config.quick(
-        rollin_lateral=0.3, policy_data="searched", rollin_world="nominal"
-    )  # π learns from the wide roll-ins
+    # π learns from the wide roll-ins
+    wide = Config.quick(rollin_lateral=0.3, policy_data="searched", rollin_world="nominal")
     env = wide.make_env()
     y, x, yaw = (FEATURE_INDEX[n] for n in ("base_y", "base_x", "base_yaw"))
     lateral = []

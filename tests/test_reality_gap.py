@@ -201,6 +201,9 @@ def test_summary_and_figure(quick_run):
     table = reality_gap(config, quick_run, references=("stand_still",), factors=("latency",), trials=2, workers=1)
     reduced = summary(table)
     assert list(reduced["factor"].unique()) == ["clean", "latency", "all"]
+    named = [c for c in conditions(("latency",)) if c[1] != "harsh"]  # a suite given as it is runs just that
+    given = reality_gap(config, quick_run, references=("stand_still",), suite=named, trials=2, workers=1)
+    pd.testing.assert_frame_equal(given, table[table["level"] != "harsh"].reset_index(drop=True))
     for _, row in reduced.iterrows():
         assert row.reward_low <= row.reward_iqm <= row.reward_high
         assert row.trials == 2

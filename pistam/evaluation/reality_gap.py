@@ -115,9 +115,7 @@ def condition_value(factor: str, perturbation: Perturbation) -> float:
     return float(getattr(perturbation, factor)) if factor in FACTORS else float("nan")
 
 
-def controller_trials(
-    name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int
-) -> list:
+def _trials(name: str, config: Config, perturbation: Perturbation, policy_path: Path | None, trials: int) -> list:
     """(reward, success, steps) of ``trials`` trials of one controller under one perturbation."""
 
     def act_for(env, k):
@@ -146,19 +144,21 @@ def reality_gap(
     references: tuple[str, ...] = REFERENCES,
     factors: tuple[str, ...] = FACTORS,
     levels: tuple[str, ...] = LEVEL_NAMES,
+    suite: list[tuple[str, str, Perturbation]] | None = None,
     trials: int = TRIALS,
     workers: int | None = None,
     dask: str | None = None,
 ) -> pd.DataFrame:
-    """One row per trial of every controller under every condition (module docstring); ``workers`` processes
-    or the Dask cluster ``dask`` run one task per controller and condition (``pistam.parallel.engine``)."""
+    """One row per trial of every controller under every condition (module docstring): ``suite``'s (factor,
+    level, perturbation), by default ``conditions(factors, levels)``; ``workers`` processes or the Dask cluster
+    ``dask`` run one task per controller and condition (``pistam.parallel.engine``)."""
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials must be an int ≥ 1, got {trials!r}")
     jobs = controllers(run_dir, references)
-    suite = conditions(factors, levels)
+    suite = conditions(factors, levels) if suite is None else suite
     tasks = [(job, condition) for job in jobs for condition in suite]
     with engine(workers, dask) as pool:
-        results = pool.map(controller_trials, [(job[0] if job[3] is None else "pi", config, c[2], job[3], trials)
+        results = pool.map(_trials, [(job[0] if job[3] is None else "pi", config, c[2], job[3], trials)
                                      for job, c in tasks])  # fmt: skip
     rows = []
     for (job, (factor, level, perturbation)), outcome in zip(tasks, results, strict=True):
