@@ -112,11 +112,19 @@ VARIANTS = {
         "rollin_world": "randomised",
         "rollins": 22,
     },
-    "hgb_demonstrations_policy_prior_augment_noise": {
+    "hgb_demonstrations_policy_prior_randomised_augment_noise": {  # Config() with noisy copies of π's pairs
         **KAPPA_2_POLICY,
         "prior": "demonstrations",
         "policy_prior": True,
+        "rollin_world": "randomised",
         "augment_noise": 2,
+    },
+    "hgb_demonstrations_policy_prior_randomised_dart": {  # Config() with DART-style noise in the roll-ins
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "rollin_noise": "realistic",
     },
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,
