@@ -215,6 +215,11 @@ class Config:
     policy_estimators: int = 100
     """Trees of the scikit-learn policies: boosting iterations of "hist_gradient_boosting" (each grows one tree
     per class) or trees of "random_forest". Paper: silent. Study: docs/studies/policy-classifier.md."""
+    policy_l2: float = 0.0
+    """L2 regularisation of the "hist_gradient_boosting" policy's leaf values (its ``l2_regularization``). At 0 a
+    leaf whose pairs all agree gets a value that grows without bound: on pairs that repeat (noisy copies,
+    ``augment_noise``; mirror images) π's scores diverge and it forgets its own pairs. Paper: silent.
+    Study: docs/studies/reality_gap_training.md."""
     max_steps: int = 100
     """The environment's episode step limit during roll-in and search. Paper: silent."""
     physics_timestep: float = 0.004

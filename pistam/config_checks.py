@@ -84,6 +84,7 @@ FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "reg_covar": (0.0, 100.0),
     "theta_shrinkage": (0.0, 10_000.0),
     "policy_reg_covar": (0.0, 100.0),
+    "policy_l2": (0.0, 1_000.0),
     "present_reach": (0.0, 0.3),
     "rollin_lateral": (0.0, 0.5),
     "near_distance": (0.10, 0.60),

@@ -83,6 +83,7 @@ SETTINGS: dict[str, Setting] = {
     "theta_shrinkage": Setting(0.0, "theta-shrinkage", "rare actions get near-delta mixtures"),
     "policy_reg_covar": Setting(study="policy-classifier"),
     "policy_estimators": Setting(study="policy-classifier"),
+    "policy_l2": Setting(study="reality_gap_training"),
     "max_steps": Setting(),
     "physics_timestep": Setting(study="physics"),
     "physics_substeps": Setting(study="physics"),

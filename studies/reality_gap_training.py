@@ -119,6 +119,21 @@ VARIANTS = {
         "rollin_world": "randomised",
         "augment_noise": 2,
     },
+    "hgb_demonstrations_policy_prior_randomised_augment_noise_l2": {  # the same, π's leaves regularised
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "augment_noise": 2,
+        "policy_l2": 1.0,
+    },
+    "hgb_demonstrations_policy_prior_randomised_l2": {  # Config() with π's leaves regularised
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "policy_l2": 1.0,
+    },
     "hgb_demonstrations_policy_prior_randomised_dart": {  # Config() with DART-style noise in the roll-ins
         **KAPPA_2_POLICY,
         "prior": "demonstrations",

@@ -150,8 +150,9 @@ def test_policy_data_searched_trains_the_policy_on_uct_labels_only():
     assert list(searched_policy.classes_) == [1]
     kept, _ = fit_models(frame, searched.replace(policy_prior=True), 1)  # the default: π keeps the demonstrations
     assert list(kept.classes_) == [0, 1]
-    small, _ = fit_models(frame, searched.replace(policy_prior=True, policy_estimators=3), 1)
+    small, _ = fit_models(frame, searched.replace(policy_prior=True, policy_estimators=3, policy_l2=0.5), 1)
     assert small.named_steps["classify"].n_iter_ == 3  # Config.policy_estimators reaches the classifier
+    assert small.named_steps["classify"].l2_regularization == 0.5  # and Config.policy_l2
     assert np.array_equal(theta_all.n_samples, theta_searched.n_samples)  # θ sees all of D either way
     d0_only = frame.iloc[:30]
     first, _ = fit_models(d0_only, Config(policy_data="searched", mirror="none"), 0)

@@ -253,6 +253,8 @@ def test_make_policy_passes_its_parameters_on():
         "balanced",
         3,
     )
+    assert boosting.l2_regularization == 0.0
+    assert make_policy("hist_gradient_boosting", l2=1.5).named_steps["classify"].l2_regularization == 1.5
     for name, size in (("random_forest", "n_estimators"), ("hist_gradient_boosting", "max_iter")):
         assert getattr(make_policy(name, estimators=7).named_steps["classify"], size) == 7
     with pytest.raises(ValueError, match="policy must be one of"):

@@ -161,6 +161,7 @@ def fit_models(dataset: pd.DataFrame, config: Config, iteration: int) -> tuple[o
         reg_covar=config.policy_reg_covar,
         class_weight=config.class_weight,
         estimators=config.policy_estimators,
+        l2=config.policy_l2,
         random_state=policy_seed(config.seed, iteration),
     ).fit(policy_x, policy_y)
     theta = fit_theta(

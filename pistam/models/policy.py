@@ -283,6 +283,7 @@ def make_policy(
     reg_covar: float = DEFAULTS.policy_reg_covar,
     class_weight: str = DEFAULTS.class_weight,
     estimators: int = DEFAULTS.policy_estimators,
+    l2: float = DEFAULTS.policy_l2,
     random_state: int = 0,
 ):
     """An unfitted classifier π whose ``fit``/``predict`` take raw states ``(n, 36)`` (defaults: the default
@@ -290,7 +291,8 @@ def make_policy(
 
     ``class_weight`` "none" or "balanced" (``CLASS_WEIGHTS``): see ``GMMPolicy``; the scikit-learn classifiers
     take it as their own ``class_weight`` (None for "none"); ``estimators`` is their size (``Config``'s
-    ``policy_estimators``: boosting iterations or the forest's trees).
+    ``policy_estimators``: boosting iterations or the forest's trees); ``l2`` the boosting's leaf regularisation
+    (``policy_l2``).
     """
     if class_weight not in CLASS_WEIGHTS:
         raise ValueError(f"class_weight must be one of {CLASS_WEIGHTS}, got {class_weight!r}")
@@ -313,7 +315,11 @@ def make_policy(
         from sklearn.ensemble import HistGradientBoostingClassifier
 
         classifier = HistGradientBoostingClassifier(
-            max_iter=estimators, learning_rate=0.1, class_weight=sklearn_weight, random_state=random_state
+            max_iter=estimators,
+            learning_rate=0.1,
+            l2_regularization=l2,
+            class_weight=sklearn_weight,
+            random_state=random_state,
         )
     else:
         raise ValueError(f"policy must be one of {CLASSIFIERS}, got {name!r}")
