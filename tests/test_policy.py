@@ -1,11 +1,14 @@
 """Behaviour of pistam.models.policy.GMMPolicy."""
 
+from pathlib import Path
+
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from pistam.config import Config
-from pistam.models.policy import POLICY_FILES, GMMPolicy, saved_policy
+from pistam.models.policy import POLICY_FILES, GMMPolicy, make_policy, saved_policy
 
 RAW = dict(k_max=3, encoding="raw")
 """The GMM on every input feature with up to three components per class: what these tests fit on small
@@ -468,3 +471,21 @@ def test_saved_policy_is_the_folder_s_one_policy_file_or_none(tmp_path):
         (tmp_path / name).write_bytes(b"")
         assert saved_policy(tmp_path) == tmp_path / name
     assert POLICY_FILES == ("policy.npz", "policy.skops")
+
+
+PAIRS = Path(__file__).parent / "data" / "pairs_iteration_01.parquet"
+"""π-STAM's dataset after iteration 1 of the default run at 10acf01 (seed 0): 877 pairs, features and action."""
+
+
+@pytest.mark.parametrize("l2, fits", [(0.0, False), (1.0, True)])
+def test_boosting_leaf_regularisation_keeps_repeated_pairs(l2, fits):
+    """Three copies of each pair: unregularised leaves make π's scores diverge and it forgets its own pairs;
+    ``l2`` (``Config.policy_l2``) keeps them bounded and π fits every pair."""
+    pairs = pd.read_parquet(PAIRS)
+    x, y = pairs.drop(columns="action").to_numpy(), pairs["action"].to_numpy()
+    policy = make_policy("hist_gradient_boosting", l2=l2).fit(np.tile(x, (3, 1)), np.tile(y, 3))
+    scores = policy.named_steps["classify"].decision_function(policy.named_steps["encode"].transform(x))
+    accuracy = (policy.predict(x) == y).mean()
+    assert (accuracy == 1.0 and np.abs(scores).max() < 20) == fits
+    if not fits:
+        assert accuracy < 0.5 and np.abs(scores).max() > 1_000
