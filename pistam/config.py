@@ -175,6 +175,10 @@ class Config:
     """The share of the roll-ins that run in ``rollin_world`` (roll-in k does when ⌊(k + 1) s⌋ > ⌊k s⌋: every
     other one at 0.5), the rest in the nominal world. Paper: silent (no randomised worlds).
     Study: docs/studies/reality_gap_training.md."""
+    rollin_world_scale: float = 1.0
+    """The level of ``rollin_world``'s factors in the roll-ins, as a multiple of their realistic level (> 1: worlds
+    drawn wider than the suite's realistic ones, at most 2, inside every harsh level). Paper: silent (no randomised
+    worlds). Study: docs/studies/reality_gap_training.md."""
     augment_noise: int = 0
     """Copies of each of π's training pairs with the realistic Gaussian sensor noise of
     ``pistam.env.perturbations.LEVELS`` added to its features (``pistam.algorithm.augment``); θ is left as is.

@@ -76,6 +76,7 @@ INT_BOUNDS: dict[str, tuple[int, int]] = {
 FLOAT_BOUNDS: dict[str, tuple[float, float]] = {
     "rollin_expert": (0.0, 1.0),
     "rollin_world_share": (0.0, 1.0),
+    "rollin_world_scale": (0.0, 2.0),
     "epsilon": (0.0, 1.0),
     "exploration": (0.0, 100.0),
     "label_tolerance": (0.0, 1.0),

@@ -70,6 +70,7 @@ SETTINGS: dict[str, Setting] = {
     "rollin_noise": Setting("none", "reality_gap_training"),
     "rollin_world": Setting("nominal", "reality_gap_training", "all factors together cost more than each alone"),
     "rollin_world_share": Setting(study="reality_gap_training"),
+    "rollin_world_scale": Setting(study="reality_gap_training"),
     "augment_noise": Setting(0, "reality_gap_training"),
     "augment_latency": Setting(0, "reality_gap_training"),
     "latency_compensation": Setting("none", "latency-compensation", "one step late, every controller loses handovers"),

@@ -134,6 +134,13 @@ VARIANTS = {
         "rollin_world": "randomised",
         "policy_l2": 1.0,
     },
+    "hgb_demonstrations_policy_prior_randomised_wider": {  # Config() with the worlds at 1.5 × realistic
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "rollin_world_scale": 1.5,
+    },
     "hgb_demonstrations_policy_prior_randomised_dart": {  # Config() with DART-style noise in the roll-ins
         **KAPPA_2_POLICY,
         "prior": "demonstrations",

@@ -13,7 +13,7 @@ from pistam.algorithm.searches import search_env
 from pistam.config import Config
 from pistam.env import FEATURE_NAMES
 from pistam.env.features import FEATURE_INDEX
-from pistam.env.perturbations import CAMERA_FEATURES, FACTORS, LEVELS, NOISE_FEATURES
+from pistam.env.perturbations import CAMERA_FEATURES, FACTORS, LEVELS, NOISE_FEATURES, Perturbation
 from pistam.models.sta import log_affordances
 
 FEATURES = list(FEATURE_NAMES)
@@ -60,6 +60,10 @@ def test_the_levers_split_the_factors_and_the_default_randomises_the_world_alone
     assert rollin_perturbation(Config(rollin_world="ball_height"), 0).active == ("ball_height",)
     half = Config(rollin_world="partner", rollin_world_share=0.5)
     assert [rollin_perturbation(half, k).active for k in range(4)] == [(), partner.active, (), partner.active]
+    assert both == Perturbation.at("realistic")
+    wider = rollin_perturbation(Config(rollin_noise="realistic", rollin_world_scale=1.5), 0)
+    for name in FACTORS:  # the world's factors at 1.5 × their realistic level, the sensing ones as they are
+        assert getattr(wider, name) == LEVELS[name].realistic * (1.5 if name in WORLD else 1.0)
     quarter = Config(rollin_world="ball_height", rollin_world_share=0.25)
     assert [k for k in range(8) if rollin_perturbation(quarter, k).active] == [3, 7]
 

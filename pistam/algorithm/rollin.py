@@ -18,7 +18,7 @@ import numpy as np
 from pistam.algorithm.searches import SearchTask, search_env, search_state
 from pistam.config import Config
 from pistam.env import HandoverEnv
-from pistam.env.perturbations import FACTORS, GROUPS, Perturbation, PerturbedEnv
+from pistam.env.perturbations import FACTORS, GROUPS, LEVELS, Perturbation, PerturbedEnv
 from pistam.env.simulator import HandoverSimulator
 from pistam.models.boosting import compiled
 from pistam.seeds import lateral_rng, rollin_rng, start_seed
@@ -162,8 +162,10 @@ def in_rollin_world(config: Config, k: int) -> bool:
 
 def rollin_perturbation(config: Config, k: int) -> Perturbation:
     """The perturbation of guided roll-in k's world and of π̃'s view of it: the realistic level (``LEVELS``) of
-    ``SENSING`` with ``config.rollin_noise`` and of ``ROLLIN_WORLD_FACTORS[config.rollin_world]`` when roll-in k is
-    one of the world's share (``in_rollin_world``); none by default."""
+    ``SENSING`` with ``config.rollin_noise`` and of ``ROLLIN_WORLD_FACTORS[config.rollin_world]`` (times
+    ``config.rollin_world_scale``) when roll-in k is one of the world's share (``in_rollin_world``)."""
     world = ROLLIN_WORLD_FACTORS[config.rollin_world] if in_rollin_world(config, k) else ()
-    factors = (SENSING if config.rollin_noise == "realistic" else ()) + world
-    return Perturbation.at("realistic", factors) if factors else Perturbation()
+    sensing = SENSING if config.rollin_noise == "realistic" else ()
+    levels = {f: LEVELS[f].realistic for f in sensing}
+    levels.update({f: LEVELS[f].realistic * config.rollin_world_scale for f in world})
+    return Perturbation(**levels)
