@@ -65,7 +65,14 @@ CONCLUSION = (
     " plans. The whole randomised world in the roll-ins on top of the demonstrations' pairs raised the reward under"
     " all factors together, with more handovers there, at about the same clean reward; the default takes that too."
     " Twelve roll-ins from Δ in the randomised worlds instead of six completed far fewer clean handovers, with a"
-    " long tail of failed trials, and lowered the reward under all factors together."
+    " long tail of failed trials, and lowered the reward under all factors together. On top of the randomised"
+    " worlds, DART-style roll-in noise lowered the clean reward and handovers and the reward under all factors"
+    " together. Noisy copies of π's pairs made the gradient-boosting π fail outright: with unregularised leaves"
+    " (``policy_l2`` at zero) pairs that repeat let a leaf's score grow without bound, π forgot its own pairs and"
+    " nearly stood still. With its leaves regularised the copies kept the share of the clean reward under the ball's"
+    " noise, but completed fewer clean handovers and lowered the reward under all factors together; regularised"
+    " leaves alone kept the clean reward and lowered the reward and handovers under all factors together. The"
+    " default takes none of the three."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
