@@ -71,8 +71,9 @@ CONCLUSION = (
     " (``policy_l2`` at zero) pairs that repeat let a leaf's score grow without bound, π forgot its own pairs and"
     " nearly stood still. With its leaves regularised the copies kept the share of the clean reward under the ball's"
     " noise, but completed fewer clean handovers and lowered the reward under all factors together; regularised"
-    " leaves alone kept the clean reward and lowered the reward and handovers under all factors together. The"
-    " default takes none of the three."
+    " leaves alone kept the clean reward and lowered the reward and handovers under all factors together. Worlds"
+    " drawn wider than the suite's (``rollin_world_scale`` above one) completed fewer clean handovers and lowered"
+    " the reward and handovers under all factors together. The default takes none of the four."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
