@@ -8,7 +8,7 @@ import pytest
 
 from pistam.cli import main
 from pistam.config import Config
-from pistam.experiments.heldout import COLUMNS, conditions_table, headline, heldout, report
+from pistam.experiments.heldout import COLUMNS, conditions_table, headline, heldout, of_clean_ci, report
 from pistam.experiments.runfolder import config_hash
 from pistam.seeds import DEVELOPMENT_SEEDS, HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
 
@@ -71,6 +71,10 @@ def test_the_targets_are_counted_from_the_means_and_handover_rates():
     assert head["clean_target_met"]  # 0.8 ≥ 0.75, 100 % ≥ 80 %, 0.3 ≤ 0.35
     text = report(table, iterations)
     assert "P(π-STAM's reward > the baseline's, ties ½) = 0.875" in text and "| pistam | drift | realistic |" in text
+    # drift keeps 0.70 / 0.80 of every clean trial, so its paired interval is that ratio alone
+    assert "missed: drift 0.875× [0.875, 0.875] and 100%; mass 1.000× [1.000, 1.000] and 50%." in text
+    with pytest.raises(ValueError, match="not the clean trials"):
+        of_clean_ci(table[(table["factor"] != "drift") | (table["trial"] > 0)], "pistam", "drift", "realistic")
 
 
 def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):

@@ -8,6 +8,7 @@ from pistam.evaluation.statistics import (
     iqm,
     probability_of_improvement,
     probability_of_improvement_ci,
+    ratio_of_means_ci,
     stratified_bootstrap_ci,
 )
 
@@ -84,6 +85,24 @@ def test_probability_of_improvement_interval():
     assert estimate == probability_of_improvement_ci(x, y, rng=np.random.default_rng(1), n_resamples=500)
 
 
+def test_ratio_of_means_by_hand():
+    """Stratum A: (1, 3) over (2, 2), stratum B: 2 over 2. A resample of A sums to 2, 4 or 6 over 4 with
+    probabilities ¼, ½, ¼ and B stays, so the ratio is 4/6, 1 or 8/6: the 95 % interval is [4/6, 8/6]."""
+    estimate = ratio_of_means_ci([[1.0, 3.0], [2.0]], [[2.0, 2.0], [2.0]], rng=np.random.default_rng(0))
+    assert estimate.value == pytest.approx(1.0)
+    assert (estimate.low, estimate.high) == (pytest.approx(4 / 6), pytest.approx(8 / 6))
+
+
+def test_ratio_of_means_resamples_the_pairs_together():
+    """A condition that keeps exactly 0.9 of every trial's clean reward: every paired resample keeps 0.9; drawing
+    the two sides apart would spread the interval."""
+    clean = [np.random.default_rng(seed).uniform(0.5, 1.0, 20) for seed in range(5)]
+    estimate = ratio_of_means_ci([0.9 * c for c in clean], clean, rng=np.random.default_rng(0))
+    assert (estimate.value, estimate.low, estimate.high) == (pytest.approx(0.9),) * 3
+    again = ratio_of_means_ci([0.9 * c for c in clean], clean, rng=np.random.default_rng(0))
+    assert again == estimate
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [
@@ -92,6 +111,7 @@ def test_probability_of_improvement_interval():
         (lambda: stratified_bootstrap_ci([1.0, 2.0], rng=0), "Generator"),
         (lambda: stratified_bootstrap_ci([1.0, 2.0], rng=np.random.default_rng(0), confidence=95), "confidence"),
         (lambda: probability_of_improvement([], [1.0]), "at least one value"),
+        (lambda: ratio_of_means_ci([[1.0, 2.0]], [[1.0]], rng=np.random.default_rng(0)), "as many values"),
     ],
 )
 def test_bad_inputs_are_refused(call, message):

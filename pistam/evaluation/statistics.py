@@ -6,6 +6,8 @@
   (``scipy.stats.bootstrap`` with one sample per stratum, resampled independently);
 - ``probability_of_improvement``: P(X > Y) + ½ P(X = Y) of a score X of one algorithm over a score Y of the other,
   the Mann–Whitney U statistic over n · m (``scipy.stats.mannwhitneyu``), and its stratified-bootstrap interval.
+- ``ratio_of_means_ci``: the ratio of two paired means (a perturbed condition's reward over the clean one, trial
+  by trial) with its stratified-bootstrap interval.
 
 rliable itself is not used: it does not install beside pandas 3. Every function that resamples takes an
 explicit ``numpy.random.Generator``.
@@ -152,6 +154,31 @@ def probability_of_improvement_ci(
         return _pairwise(np.concatenate(samples[:k], axis=axis), np.concatenate(samples[k:], axis=axis))
 
     return _percentile_interval(value, [*xs, *ys], statistic, rng, n_resamples, confidence, batch=50)
+
+
+def ratio_of_means_ci(
+    numerator,
+    denominator,
+    *,
+    rng: np.random.Generator,
+    n_resamples: int = N_RESAMPLES,
+    confidence: float = CONFIDENCE,
+) -> Estimate:
+    """mean(``numerator``) / mean(``denominator``) with its stratified-bootstrap percentile interval, the two paired
+    value by value: one array per stratum each (as in ``stratified_bootstrap_ci``), of equal lengths stratum by
+    stratum (trial k of a seed under a perturbation and clean); a resample draws a stratum's trials once for both."""
+    nums, dens = _strata(numerator), _strata(denominator)
+    if [len(n) for n in nums] != [len(d) for d in dens]:
+        raise ValueError("numerator and denominator must hold as many values as each other in every stratum")
+    _check_resampling(rng, n_resamples, confidence)
+    value = float(np.concatenate(nums).sum() / np.concatenate(dens).sum())
+    indices = [np.arange(len(n)) for n in nums]
+
+    def statistic(*samples, axis=-1):
+        picked = [(n[i.astype(int)], d[i.astype(int)]) for n, d, i in zip(nums, dens, samples, strict=True)]
+        return sum(n.sum(axis=axis) for n, _ in picked) / sum(d.sum(axis=axis) for _, d in picked)
+
+    return _percentile_interval(value, indices, statistic, rng, n_resamples, confidence, batch=200)
 
 
 def _check_resampling(rng, n_resamples: int, confidence: float) -> None:

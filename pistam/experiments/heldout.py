@@ -34,7 +34,12 @@ from pistam.config import Config
 from pistam.config_checks import ALGORITHMS
 from pistam.env.perturbations import FACTORS
 from pistam.evaluation.reality_gap import condition_value, conditions, perturbed_trials
-from pistam.evaluation.statistics import probability_of_improvement_ci, stratified_bootstrap_ci
+from pistam.evaluation.statistics import (
+    Estimate,
+    probability_of_improvement_ci,
+    ratio_of_means_ci,
+    stratified_bootstrap_ci,
+)
 from pistam.experiments.runfolder import config_hash
 from pistam.parallel import engine
 from pistam.seeds import DEVELOPMENT_SEEDS, HELD_OUT_SEEDS, HELD_OUT_TRIAL_SEED
@@ -164,12 +169,35 @@ def headline(table: pd.DataFrame, iterations: pd.DataFrame, *, rng: np.random.Ge
     return out
 
 
-def misses(rows: pd.DataFrame, algorithm: str = "pistam") -> str:
+def of_clean_ci(table: pd.DataFrame, algorithm: str, factor: str, level: str, *,
+                rng: np.random.Generator | None = None) -> Estimate:  # fmt: skip
+    """A condition's mean reward over the clean mean with its 95 % stratified-bootstrap interval (strata: seeds),
+    each trial paired with the same trial clean (``ratio_of_means_ci``)."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED) if rng is None else rng
+    mine = table[table["algorithm"] == algorithm]
+    perturbed = mine[(mine["factor"] == factor) & (mine["level"] == level)]
+    clean = mine[mine["factor"] == "clean"]
+    pairs = perturbed.merge(clean, on=["seed", "trial"], suffixes=("", "_clean"), validate="one_to_one")
+    if len(pairs) != len(perturbed) or len(pairs) != len(clean):
+        raise ValueError(f"{algorithm} {factor} {level}: its trials are not the clean trials of the same seeds")
+    groups = [g.sort_values("trial") for _, g in pairs.groupby("seed", sort=True)]
+    return ratio_of_means_ci([g["reward"].to_numpy() for g in groups],
+                             [g["reward_clean"].to_numpy() for g in groups], rng=rng)  # fmt: skip
+
+
+def misses(rows: pd.DataFrame, algorithm: str = "pistam", table: pd.DataFrame | None = None) -> str:
     """One line: how many of ``algorithm``'s perturbed conditions of ``rows`` (``conditions_table``) meet the
-    targets, and each miss with its numbers."""
+    targets, and each miss with its numbers (with ``table``, the trials: the × clean ratio's interval too)."""
     rows = rows[(rows["algorithm"] == algorithm) & (rows["factor"] != "clean")]
     missed = rows[~rows["target_met"]]
-    named = "; ".join(f"{r.factor} {r.of_clean:.3f}× and {r.handovers:.0%}" for r in missed.itertuples())
+
+    def ratio(r) -> str:
+        if table is None:
+            return f"{r.of_clean:.3f}×"
+        interval = of_clean_ci(table, algorithm, r.factor, r.level)
+        return f"{r.of_clean:.3f}× [{interval.low:.3f}, {interval.high:.3f}]"
+
+    named = "; ".join(f"{r.factor} {ratio(r)} and {r.handovers:.0%}" for r in missed.itertuples())
     met = f"{len(rows) - len(missed)} of {len(rows)} perturbed conditions"
     tail = f"; missed: {named}." if named else "."
     return f"{algorithm} meets ≥ {KEEP}× its clean reward with ≥ {HANDOVERS:.0%} handovers in {met}{tail}"
@@ -200,7 +228,7 @@ def report(table: pd.DataFrame, iterations: pd.DataFrame, *, conditions: bool = 
     perturbed = (table["factor"] != "clean").any()
     rows = conditions_table(table) if perturbed or conditions else None
     if perturbed:
-        lines += ["", misses(rows)]
+        lines += ["", misses(rows, table=table)]
     if not conditions:
         return "\n".join(lines) + "\n"
     lines += ["", f"| algorithm | condition | level | reward IQM [95 % CI] | mean | × clean | handovers | "
