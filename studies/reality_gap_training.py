@@ -149,6 +149,13 @@ VARIANTS = {
         "rollin_world": "randomised",
         "rollin_world_scale": 1.5,
     },
+    "hgb_demonstrations_policy_prior_randomised_half": {  # Config() with every other roll-in in the nominal world
+        **KAPPA_2_POLICY,
+        "prior": "demonstrations",
+        "policy_prior": True,
+        "rollin_world": "randomised",
+        "rollin_world_share": 0.5,
+    },
     "hgb_demonstrations_policy_prior_randomised_dart": {  # Config() with DART-style noise in the roll-ins
         **KAPPA_2_POLICY,
         "prior": "demonstrations",
