@@ -73,7 +73,9 @@ CONCLUSION = (
     " noise, but completed fewer clean handovers and lowered the reward under all factors together; regularised"
     " leaves alone kept the clean reward and lowered the reward and handovers under all factors together. Worlds"
     " drawn wider than the suite's (``rollin_world_scale`` above one) completed fewer clean handovers and lowered"
-    " the reward and handovers under all factors together. The default takes none of the four."
+    " the reward and handovers under all factors together. Randomised worlds in half of the roll-ins, the nominal"
+    " world in the others, completed fewer clean handovers and lowered the reward and handovers under all factors"
+    " together. The default takes none of the five."
 )
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
