@@ -77,6 +77,9 @@ CONCLUSION = (
     " world in the others, completed fewer clean handovers and lowered the reward and handovers under all factors"
     " together. The default takes none of the five."
 )
+RANDOMISED = {**KAPPA_2_POLICY, "prior": "demonstrations", "policy_prior": True, "rollin_world": "randomised"}
+"""``Config()``'s training (demonstrations as D0, π keeping their pairs, randomised roll-in worlds) on the
+studies' base: what the later variants add one change to."""
 CAPTION = "π-STAM's π_3 of each variant: clean, each factor alone at its realistic level, all together"
 VARIANTS = {
     "default": {},
@@ -109,62 +112,14 @@ VARIANTS = {
         "policy_prior": True,
         "rollin_world": "partner",
     },
-    "hgb_demonstrations_policy_prior_randomised": {  # Config()
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-    },
-    "hgb_demonstrations_policy_prior_randomised_rollins_22": {  # 12 roll-ins from Δ
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "rollins": 22,
-    },
-    "hgb_demonstrations_policy_prior_randomised_augment_noise": {  # Config() with noisy copies of π's pairs
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "augment_noise": 2,
-    },
-    "hgb_demonstrations_policy_prior_randomised_augment_noise_l2": {  # the same, π's leaves regularised
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "augment_noise": 2,
-        "policy_l2": 1.0,
-    },
-    "hgb_demonstrations_policy_prior_randomised_l2": {  # Config() with π's leaves regularised
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "policy_l2": 1.0,
-    },
-    "hgb_demonstrations_policy_prior_randomised_wider": {  # Config() with the worlds at 1.5 × realistic
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "rollin_world_scale": 1.5,
-    },
-    "hgb_demonstrations_policy_prior_randomised_half": {  # Config() with every other roll-in in the nominal world
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "rollin_world_share": 0.5,
-    },
-    "hgb_demonstrations_policy_prior_randomised_dart": {  # Config() with DART-style noise in the roll-ins
-        **KAPPA_2_POLICY,
-        "prior": "demonstrations",
-        "policy_prior": True,
-        "rollin_world": "randomised",
-        "rollin_noise": "realistic",
-    },
+    "hgb_demonstrations_policy_prior_randomised": RANDOMISED,  # Config()
+    "hgb_demonstrations_policy_prior_randomised_rollins_22": {**RANDOMISED, "rollins": 22},  # 12 roll-ins from Δ
+    "hgb_demonstrations_policy_prior_randomised_augment_noise": {**RANDOMISED, "augment_noise": 2},
+    "hgb_demonstrations_policy_prior_randomised_augment_noise_l2": {**RANDOMISED, "augment_noise": 2, "policy_l2": 1.0},
+    "hgb_demonstrations_policy_prior_randomised_l2": {**RANDOMISED, "policy_l2": 1.0},
+    "hgb_demonstrations_policy_prior_randomised_wider": {**RANDOMISED, "rollin_world_scale": 1.5},
+    "hgb_demonstrations_policy_prior_randomised_half": {**RANDOMISED, "rollin_world_share": 0.5},
+    "hgb_demonstrations_policy_prior_randomised_dart": {**RANDOMISED, "rollin_noise": "realistic"},
     "hgb_demonstrations_partner_half": {
         **KAPPA_2_POLICY,
         "prior": "demonstrations",

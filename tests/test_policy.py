@@ -138,7 +138,7 @@ def test_bits_get_bernoulli_factors_not_gaussians():
 
 @pytest.mark.parametrize("name", ["gmm", "gmm-raw", "random_forest", "hist_gradient_boosting"])
 def test_every_classifier_saves_and_loads_without_pickle(tmp_path, name):
-    from pistam.models.policy import load, make_policy, policy_file, save
+    from pistam.models.policy import load, policy_file, save
 
     X, y = _handover_pairs(3)
     policy = make_policy(name, random_state=0).fit(X, y)
@@ -229,7 +229,6 @@ def test_default_and_given_parameters_are_kept():
 
 
 def test_make_policy_passes_its_parameters_on():
-    from pistam.models.policy import make_policy
 
     config = Config()
     default, named = make_policy(), make_policy(config.policy)
