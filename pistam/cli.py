@@ -153,7 +153,7 @@ def _add_other_commands(sub) -> None:
 
 def _add_heldout(sub, presets) -> None:
     """The parser of heldout."""
-    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES, PRIORS, ROLLIN_WORLDS
+    from pistam.config_checks import LATENCY_COMPENSATIONS, MIRRORS, POLICIES, PRIORS, ROLLIN_WORLDS, SENSOR_FILTERS
 
     ho = sub.add_parser("heldout", help="both algorithms on the held-out seeds, clean and under the realistic "
                         "perturbations; IQMs with bootstrap intervals")  # fmt: skip
@@ -170,6 +170,8 @@ def _add_heldout(sub, presets) -> None:
     )
     ho.add_argument("--latency-compensation", choices=LATENCY_COMPENSATIONS,
                     help="how π meets late observations (pistam.env.odometry)")  # fmt: skip
+    ho.add_argument("--sensor-filter", choices=SENSOR_FILTERS,
+                    help="how π meets noisy sensors (pistam.env.estimator)")  # fmt: skip
     ho.add_argument("--prior", choices=PRIORS, help="D0 (default: the base config's)")
     ho.add_argument("--policy-prior", action=argparse.BooleanOptionalAction,
                     help="whether π keeps a prior D0's pairs (default: the base config's)")  # fmt: skip

@@ -263,7 +263,8 @@ def cmd_heldout(args: argparse.Namespace) -> int:
 
     workers, dask = engine_from_args(args)
     config = base_config(args)
-    flags = ("policy", "mirror", "latency_compensation", "theta_shrinkage", "prior", "policy_prior", "rollin_world")
+    flags = ("policy", "mirror", "latency_compensation", "sensor_filter", "theta_shrinkage", "prior", "policy_prior",
+             "rollin_world")  # fmt: skip
     config = config.replace(**{k: getattr(args, k) for k in flags if getattr(args, k) is not None})
     default_seeds = DEVELOPMENT_SEEDS[:2] if args.development else HELD_OUT_SEEDS
     seeds = parse_seeds(args.seeds) if args.seeds else list(default_seeds)

@@ -191,6 +191,11 @@ class Config:
     """How a controller meets late observations in the reality-gap suite: "none" (it acts on what it sees) or
     "odometry" (it rolls a k-step-old observation forward with its last k commands, ``pistam.env.odometry``);
     the same as "none" without latency. Paper: "none". Study: docs/studies/latency-compensation.md."""
+    sensor_filter: str = "none"
+    """How a controller meets noisy sensors in the reality-gap suite: "none" (it acts on what it sees), "ball" (a
+    Kalman filter over the ball's estimates whose process model is the robot's odometry and whose measurement
+    variance is the sensors' noise level, ``pistam.env.estimator``) or "all" (over every noisy feature); the same
+    as "none" without sensor noise. Paper: "none". Study: docs/studies/sensor-filter.md."""
     trials: int = 10
     """Evaluation trials of π_i after every iteration, from fixed seeds shared by both algorithms. Paper: 10."""
     trial_steps: int = 60

@@ -29,6 +29,7 @@ MIRRORS = ("none", "theta", "policy", "both")
 ROLLIN_NOISES = ("none", "realistic")
 ROLLIN_WORLDS = ("nominal", "randomised", "partner", "ball_height")
 LATENCY_COMPENSATIONS = ("none", "odometry")
+SENSOR_FILTERS = ("none", "ball", "all")
 CHOICES: dict[str, tuple[str, ...]] = {
     "prior": PRIORS,
     "policy_data": POLICY_DATA_CHOICES,
@@ -45,6 +46,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "rollin_noise": ROLLIN_NOISES,
     "rollin_world": ROLLIN_WORLDS,
     "latency_compensation": LATENCY_COMPENSATIONS,
+    "sensor_filter": SENSOR_FILTERS,
 }
 """String fields and their allowed values."""
 

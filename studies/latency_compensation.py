@@ -52,31 +52,33 @@ SUITE = (
 """The conditions: clean, latency alone at both levels, every factor at its realistic level."""
 
 
-def trial_rows(config: Config, seed: int, controllers: dict, trials: int) -> list[tuple]:
-    """One row per controller, compensation, condition and trial (``heldout.COLUMNS``, controller/compensation
-    as the algorithm)."""
+def trial_rows(config: Config, seed: int, controllers: dict, trials: int, field: str = "latency_compensation",
+               values: tuple = LATENCY_COMPENSATIONS, suite: tuple = SUITE) -> list[tuple]:  # fmt: skip
+    """One row per controller, setting of ``field``, condition of ``suite`` and trial (``heldout.COLUMNS``,
+    "controller/setting" as the algorithm)."""
     rows = []
     for name, act in controllers.items():
-        for compensation in LATENCY_COMPENSATIONS:
-            setting = config.replace(latency_compensation=compensation)
-            for factor, level, perturbation in SUITE:
+        for value in values:
+            setting = config.replace(**{field: value})
+            for factor, level, perturbation in suite:
                 act_for = lambda env, k, act=act: act  # noqa: E731 (the same controller every trial)
                 outcome = perturbed_trials(setting, perturbation, act_for, trials, config.trial_seed)
-                rows += [(seed, f"{name}/{compensation}", factor, level, float("nan"), k, config.trial_seed + k,
+                rows += [(seed, f"{name}/{value}", factor, level, float("nan"), k, config.trial_seed + k,
                           float(reward), bool(success), int(steps))
                          for k, (reward, success, steps) in enumerate(outcome)]  # fmt: skip
     return rows
 
 
-def measure(seeds: list[int], trials: int) -> list[tuple]:
-    """Train π-STAM on each seed, then the trial rows of its π_N and of the scripted controller."""
+def measure(seeds: list[int], trials: int, base: dict = GMM_POLICY, **settings) -> list[tuple]:
+    """Train π-STAM on each seed (the config ``base``), then the trial rows (``trial_rows`` with ``settings``)
+    of its π_N and of the scripted controller."""
     rows = []
     for seed in seeds:
         start = time.perf_counter()
-        config = Config(**GMM_POLICY, seed=seed, record=False)
+        config = Config(**base, seed=seed, record=False)
         policy = run(config, "pistam", progress=False, workers=1).policy
         controllers = {"pistam π_3": greedy(policy), "scripted": scripted_action}
-        rows += trial_rows(config, seed, controllers, trials)
+        rows += trial_rows(config, seed, controllers, trials, **settings)
         print(f"seed {seed}: {time.perf_counter() - start:.0f} s", flush=True)
     return rows
 
@@ -90,22 +92,34 @@ def _read(path: Path | None, seeds: list[int], trials: int) -> pd.DataFrame | No
     return table if fits else None
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser(doc: str, slug: str) -> argparse.ArgumentParser:
+    """The command line of a study of a controller-side setting (this one and ``sensor_filter``)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--seeds", default="0,1", help="development training seeds")
     parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--save", action="store_true", help="write data/studies/latency-compensation.*")
+    parser.add_argument("--save", action="store_true", help=f"write data/studies/{slug}.*")
     parser.add_argument("--trial-table", type=Path, help="a parquet file of the trial rows (read back if it fits)")
-    args = parser.parse_args()
+    return parser
+
+
+def settings_table(args: argparse.Namespace, column: str, **settings) -> pd.DataFrame:
+    """The conditions table (``heldout.conditions_table``) of ``measure(seeds, trials, **settings)``, read back
+    from ``--trial-table`` when it fits, the setting in its own ``column``."""
     seeds = [int(s) for s in args.seeds.split(",")]
     table = _read(args.trial_table, seeds, args.trials)
     if table is None:
-        table = pd.DataFrame(measure(seeds, args.trials), columns=list(COLUMNS))
+        table = pd.DataFrame(measure(seeds, args.trials, **settings), columns=list(COLUMNS))
         if args.trial_table is not None:
             table.to_parquet(args.trial_table)
     out = conditions_table(table).rename(columns={"algorithm": "controller"})
-    out.insert(1, "compensation", out["controller"].str.split("/").str[1])
+    out.insert(1, column, out["controller"].str.split("/").str[1])
     out["controller"] = out["controller"].str.split("/").str[0]
+    return out
+
+
+def main() -> None:
+    args = parser(__doc__, "latency-compensation").parse_args()
+    out = settings_table(args, "compensation")
     print(out.to_string(index=False))
     if args.save:
         seeds_text = development_seeds(args.seeds, args.trials)

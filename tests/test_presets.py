@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SLUGS = {
     "epsilon-schedule", "afforded-top", "rollin-expert", "rollins", "rollins-wide", "rollins-near", "theta-data",
     "theta-shrinkage", "mirror", "policy-data", "rollout", "present-reach", "epsilon-inactive", "policy-classifier",
-    "search-budget", "physics", "reality_gap_training", "latency-compensation", "unseen_seeds",
+    "search-budget", "physics", "reality_gap_training", "latency-compensation", "sensor-filter", "unseen_seeds",
 }  # fmt: skip
 """The study pages' names (``docs/studies/<slug>.md``)."""
 

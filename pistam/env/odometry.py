@@ -20,6 +20,7 @@ from __future__ import annotations
 import numbers
 from collections import deque
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,11 +40,21 @@ _CAMERAS = tuple(
 _HANDS = np.array([FEATURE_INDEX["lhand_closed"], FEATURE_INDEX["rhand_closed"]])
 
 
-def measure_deltas(
+class Odometry(NamedTuple):
+    """What the robot expects of its commands, measured by ``measure_odometry``."""
+
+    deltas: np.ndarray
+    """(N_ACTIONS, N_FEATURES): the median change of each feature under each action (zeros for one never taken)."""
+    residual: np.ndarray
+    """(N_FEATURES,): the mean square of s' − s − deltas[a] over the same transitions (``pistam.env.estimator``'s
+    process variance)."""
+
+
+def measure_odometry(
     env: HandoverEnv, rng: np.random.Generator, *, trials: int = ODOMETRY_TRIALS, steps: int = 60
-) -> np.ndarray:
-    """(N_ACTIONS, N_FEATURES): the median change of each feature under each action (module docstring), from
-    ``trials`` starts and random actions drawn from ``rng``; an action never taken gets zeros."""
+) -> Odometry:
+    """The median change of each feature under each action (module docstring) and the mean square of what the
+    medians leave unexplained, from ``trials`` starts and random actions drawn from ``rng``."""
     starts = rng.integers(2**31, size=trials)
     before, actions, after = [], [], []
     for seed in starts:
@@ -62,7 +73,14 @@ def measure_deltas(
     deltas = np.zeros((N_ACTIONS, change.shape[1]))
     for action in np.unique(taken):
         deltas[action] = np.median(change[taken == action], axis=0)
-    return deltas
+    return Odometry(deltas, np.mean((change - deltas[taken]) ** 2, axis=0))
+
+
+def measure_deltas(
+    env: HandoverEnv, rng: np.random.Generator, *, trials: int = ODOMETRY_TRIALS, steps: int = 60
+) -> np.ndarray:
+    """(N_ACTIONS, N_FEATURES): ``measure_odometry``'s deltas alone."""
+    return measure_odometry(env, rng, trials=trials, steps=steps).deltas
 
 
 class Compensator:

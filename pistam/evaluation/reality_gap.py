@@ -12,7 +12,9 @@ A trial's perturbation draws come from its own seed (``PerturbedEnv``), so the t
 of workers. UCT as the controller plans from the simulator's true state in the perturbed world (its dynamics,
 partner and start): the sensing factors do not reach it, and it does not know of ``action_repeat``. With
 ``Config.latency_compensation = "odometry"`` every controller meets a world with latency through a
-``pistam.env.odometry.Compensator`` (``compensated``); without latency it is the controller itself.
+``pistam.env.odometry.Compensator`` (``compensated``); without latency it is the controller itself. With
+``Config.sensor_filter`` "ball" or "all" every controller meets a world with sensor noise on the features it
+filters through a ``pistam.env.estimator.Estimator``; without such noise it is the controller itself.
 
 ``reality_gap`` returns one row per trial: controller, algorithm, iteration, factor, level, value (the factor's
 setting; NaN for clean and all), trial, seed, reward (mean reward per step, as in ``run_trial``), success, steps.
@@ -30,7 +32,8 @@ import pandas as pd
 
 from pistam.algorithm.evaluate import run_trial
 from pistam.config import Config
-from pistam.env.odometry import Compensator, measure_deltas
+from pistam.env.estimator import FILTERED, Estimator, sensor_variance
+from pistam.env.odometry import Compensator, Odometry, measure_odometry
 from pistam.env.perturbations import FACTORS, LEVEL_NAMES, LEVELS, Perturbation, PerturbedEnv
 from pistam.evaluation.ladder import _controller, saved_policies
 from pistam.evaluation.statistics import stratified_bootstrap_ci
@@ -66,32 +69,39 @@ def conditions(
     return found
 
 
-_DELTAS: dict[tuple[int, float, float, int], np.ndarray] = {}
-"""``measure_deltas`` per world (``Config.world``), measured once per process and read-only (as
-``heatmaps.config_world_gains``' cache): every compensator of the process shares it."""
+_ODOMETRY: dict[tuple[int, float, float, int], Odometry] = {}
+"""``measure_odometry`` per world (``Config.world``), measured once per process and read-only (as
+``heatmaps.config_world_gains``' cache): every compensator and estimator of the process shares it."""
 
 
-def _deltas(config: Config) -> np.ndarray:
-    """The latency compensation's table of expected changes in the config's world (``_DELTAS``)."""
-    if config.world not in _DELTAS:
+def _odometry(config: Config) -> Odometry:
+    """The odometry of the config's world (``_ODOMETRY``): the latency compensation's table and the sensor
+    filter's process model."""
+    if config.world not in _ODOMETRY:
         env = config.make_env()
         try:
-            deltas = measure_deltas(env, odometry_rng())
+            odometry = measure_odometry(env, odometry_rng())
         finally:
             env.close()
-        deltas.setflags(write=False)
-        _DELTAS[config.world] = deltas
-    return _DELTAS[config.world]
+        for table in odometry:
+            table.setflags(write=False)
+        _ODOMETRY[config.world] = odometry
+    return _ODOMETRY[config.world]
 
 
 def compensated(
     config: Config, perturbation: Perturbation, act: Callable[[np.ndarray], int]
 ) -> Callable[[np.ndarray], int]:
     """``act`` as it runs under ``perturbation``: wrapped in a ``Compensator`` when the config compensates
-    latency (``Config.latency_compensation``) and the world has some, else ``act`` itself."""
-    if config.latency_compensation == "none" or not perturbation.latency:
-        return act
-    return Compensator(act, _deltas(config), int(perturbation.latency))
+    latency (``Config.latency_compensation``) and the world has some, that in an ``Estimator`` when the config
+    filters the sensors (``Config.sensor_filter``) and the world's noise reaches the filtered features; else ``act``
+    itself."""
+    if config.latency_compensation != "none" and perturbation.latency:
+        act = Compensator(act, _odometry(config).deltas, int(perturbation.latency))
+    noise = sensor_variance(perturbation, FILTERED.get(config.sensor_filter, ()))
+    if noise.any():
+        act = Estimator(act, _odometry(config), noise, int(perturbation.latency))
+    return act
 
 
 def perturbed_trials(config: Config, perturbation: Perturbation, act_for, trials: int, first_seed: int) -> list:
