@@ -25,12 +25,12 @@ QUESTION = (
     "reward under all realistic factors together, without costing it anything clean?"
 )
 CONCLUSION = (
-    "On the development seeds, yes for the reward: filtering every noisy feature (`"all"`) raises π-STAM's π_3 reward"
-    " under all realistic factors together, under the sensing factors together and under ball noise alone, at a few"
-    " fewer handovers under all factors than without it; filtering the ball's estimates alone (`"ball"`) does as"
-    " much for the reward under all factors and a little less for the handovers and under angle noise. It brings the"
-    " scripted controller under all factors up to the line it missed without it. Without sensor noise it changes"
-    " nothing, to the bit. The held-out seeds' numbers for `"all"` are on the results page."
+    "On the development seeds, yes for the reward: filtering every noisy feature (`sensor_filter = 'all'`) raises"
+    " π-STAM's π_3 reward under all realistic factors together, under the sensing factors together and under ball"
+    " noise alone, at a few fewer handovers under all factors than without it; filtering the ball's estimates alone"
+    " (`'ball'`) does as much for the reward under all factors and a little less for the handovers and under angle"
+    " noise. It brings the scripted controller under all factors up to the line it missed without it. Without sensor"
+    " noise it changes nothing, to the bit. The held-out seeds' numbers for `'all'` are on the results page."
 )
 CAPTION = "π-STAM's π_3 and the scripted controller with and without the sensor filter: IQM [95 % CI], mean, handovers"
 SUITE = (
