@@ -16,10 +16,10 @@ test: $(STAMP)
 heldout: $(STAMP)
 	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --out data/heldout
 
-# The same with the GMM π (θ and π on the mirror images, κ = 10, a random D0 and the nominal world, as it was
-# measured with), into data/heldout-gmm/.
+# The same with the GMM π (θ and π on the mirror images, κ = 10, a random D0, the nominal world and no sensor
+# filter, as it was measured with), into data/heldout-gmm/.
 heldout-gmm: $(STAMP)
-	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --rollin-world nominal --out data/heldout-gmm
+	MUJOCO_GL=egl $(VENV)/bin/pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random --rollin-world nominal --sensor-filter none --out data/heldout-gmm
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check . && $(VENV)/bin/lint-imports

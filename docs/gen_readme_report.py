@@ -12,6 +12,7 @@ files is left as it is):
   ``data/heldout/`` that ``make heldout`` wrote, under one line naming the command, the commit and the config hash:
   the clean table and the targets in README.md, every condition as well in docs/results.md. ``heldout_gmm``:
   the same from ``data/heldout-gmm/`` (``make heldout-gmm``: the GMM π, docs/results.md alone),
+  ``heldout_unfiltered`` from ``data/heldout-unfiltered/`` (no sensor filter, the default before; README.md too),
   ``heldout_nominal_world`` from ``data/heldout-nominal-world/`` (the roll-ins in the nominal world, the default
   before randomised worlds), ``heldout_theta_d0`` (docs/results.md alone) from ``data/heldout-theta-d0/`` (π
   without D0's pairs, the default before ``policy_prior``), ``heldout_random_d0`` (docs/results.md alone) from
@@ -47,28 +48,36 @@ HELDOUT_BLOCKS = {
     "heldout_gmm": (
         ROOT / "data" / "heldout-gmm",
         "`make heldout-gmm` (`pistam heldout --policy gmm --mirror both --theta-shrinkage 10 --prior random "
-        "--rollin-world nominal --out data/heldout-gmm`)",
+        "--rollin-world nominal --sensor-filter none --out data/heldout-gmm`)",
+    ),
+    "heldout_unfiltered": (
+        ROOT / "data" / "heldout-unfiltered",
+        "`make heldout` before the sensor filter (now `pistam heldout --sensor-filter none`)",
     ),
     "heldout_nominal_world": (
         ROOT / "data" / "heldout-nominal-world",
-        "`make heldout` when the roll-ins ran in the nominal world (now `pistam heldout --rollin-world nominal`)",
+        "`make heldout` when the roll-ins ran in the nominal world (now `pistam heldout --rollin-world nominal "
+        "--sensor-filter none`)",
     ),
     "heldout_theta_d0": (
         ROOT / "data" / "heldout-theta-d0",
-        "`make heldout` when π left D0's pairs to θ (now `pistam heldout --no-policy-prior --rollin-world nominal`)",
+        "`make heldout` when π left D0's pairs to θ (now `pistam heldout --no-policy-prior --rollin-world "
+        "nominal --sensor-filter none`)",
     ),
     "heldout_random_d0": (
         ROOT / "data" / "heldout-random-d0",
-        "`make heldout` when D0 was random by default (now `pistam heldout --prior random --rollin-world nominal`)",
+        "`make heldout` when D0 was random by default (now `pistam heldout --prior random --rollin-world "
+        "nominal --sensor-filter none`)",
     ),
     "heldout_kappa10": (
         ROOT / "data" / "heldout-kappa10",
         "`pistam heldout --theta-shrinkage 10 --prior random --out data/heldout-kappa10` "
-        "(gradient boosting, θ's κ = 10; the roll-ins then in the nominal world, now `--rollin-world nominal`)",
+        "(gradient boosting, θ's κ = 10; the roll-ins then in the nominal world and no sensor filter, now "
+        "`--rollin-world nominal --sensor-filter none`)",
     ),
 }
 """Each held-out block: the folder its tables are read from and the command that wrote them."""
-README_HELDOUT = ("heldout", "heldout_nominal_world")
+README_HELDOUT = ("heldout", "heldout_unfiltered")
 """The held-out blocks README.md shows (docs/results.md shows every one)."""
 README = ROOT / "README.md"
 RESULTS = ROOT / "docs" / "results.md"

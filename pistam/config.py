@@ -191,7 +191,7 @@ class Config:
     """How a controller meets late observations in the reality-gap suite: "none" (it acts on what it sees) or
     "odometry" (it rolls a k-step-old observation forward with its last k commands, ``pistam.env.odometry``);
     the same as "none" without latency. Paper: "none". Study: docs/studies/latency-compensation.md."""
-    sensor_filter: str = "none"
+    sensor_filter: str = "all"
     """How a controller meets noisy sensors in the reality-gap suite: "none" (it acts on what it sees), "ball" (a
     Kalman filter over the ball's estimates whose process model is the robot's odometry and whose measurement
     variance is the sensors' noise level, ``pistam.env.estimator``) or "all" (over every noisy feature); the same

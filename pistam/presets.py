@@ -74,7 +74,7 @@ SETTINGS: dict[str, Setting] = {
     "augment_noise": Setting(0, "reality_gap_training"),
     "augment_latency": Setting(0, "reality_gap_training"),
     "latency_compensation": Setting("none", "latency-compensation", "one step late, every controller loses handovers"),
-    "sensor_filter": Setting("none", "sensor-filter"),
+    "sensor_filter": Setting("none", "sensor-filter", "noisy ball estimates cost reward under all factors"),
     "trials": Setting(10),
     "trial_steps": Setting(),
     "trial_seed": Setting(),

@@ -20,9 +20,11 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "studies"
 PAGES = ROOT / "docs" / "studies"
-STUDIED = {"theta_shrinkage": 10.0, "prior": "random", "policy_prior": False, "rollin_world": "nominal"}
+STUDIED = {"theta_shrinkage": 10.0, "prior": "random", "policy_prior": False, "rollin_world": "nominal",
+           "sensor_filter": "none"}  # fmt: skip
 """Defaults the development studies were measured with that have changed since (κ is 2 by default, D0 the
-scripted demonstrations, π keeps D0's pairs, and the roll-ins run in randomised worlds)."""
+scripted demonstrations, π keeps D0's pairs, the roll-ins run in randomised worlds, and the reality-gap suite
+filters the sensors)."""
 GMM_POLICY = {"policy": "gmm", "mirror": "both", **STUDIED}
 """The GMM π, θ and π both on the mirror images, κ = 10: the base the development studies' variants change (the
 default π is gradient boosting, θ alone on the mirror images), so that each variant trains what its table was

@@ -1,12 +1,13 @@
 """Does filtering the noisy sensors with the robot's own odometry keep π-STAM's reward under the reality gap?
 
 Sensor noise acts on the state π reads: each factor alone costs little, but together with the world's other
-factors the learned π loses more than the sum. ``Config.sensor_filter = "kalman"`` (``pistam.env.estimator``)
-fuses each noisy feature with what the commands sent predict, weighed by the sensors' noise level and the
-odometry's own error. It changes nothing without sensor noise, so training is the same: this trains π-STAM
-(``Config()``) once per development training seed and runs its π_N and the scripted controller from the
-development trial seeds clean, under each noise factor alone, under the sensing factors together and under all
-realistic factors together, with and without the filter. The held-out seeds are not touched here.
+factors the learned π loses more than the sum. ``Config.sensor_filter`` "ball" (the ball's estimates) or "all"
+(every noisy feature; ``pistam.env.estimator``) fuses each filtered feature with what the commands sent predict,
+weighed by the sensors' noise level and the odometry's own error. It changes nothing without sensor noise, so
+training is the same: this trains π-STAM (``Config()``'s training) once per development training seed and runs its
+π_N and the scripted controller from the development trial seeds clean, under each noise factor alone, under the
+sensing factors together and under all realistic factors together, with each setting. The held-out seeds are not
+touched here.
 
     python studies/sensor_filter.py [--seeds 0,1] [--trials 20] [--save] [--trial-table FILE]
 """

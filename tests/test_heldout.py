@@ -75,6 +75,10 @@ def test_the_targets_are_counted_from_the_means_and_handover_rates():
     assert "missed: drift 0.875× [0.875, 0.875] and 100%; mass 1.000× [1.000, 1.000] and 50%." in text
     with pytest.raises(ValueError, match="not the clean trials"):
         of_clean_ci(table[(table["factor"] != "drift") | (table["trial"] > 0)], "pistam", "drift", "realistic")
+    kept = table[~table["factor"].isin(["drift", "mass"])]
+    assert "in 1 of 1 perturbed conditions; the closest: latency 0.938× [0.938, 0.938] and 75%." in report(
+        kept, iterations
+    )
 
 
 def test_cli_writes_the_tables_and_the_report(tmp_path, capsys):

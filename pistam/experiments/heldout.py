@@ -187,7 +187,8 @@ def of_clean_ci(table: pd.DataFrame, algorithm: str, factor: str, level: str, *,
 
 def misses(rows: pd.DataFrame, algorithm: str = "pistam", table: pd.DataFrame | None = None) -> str:
     """One line: how many of ``algorithm``'s perturbed conditions of ``rows`` (``conditions_table``) meet the
-    targets, and each miss with its numbers (with ``table``, the trials: the × clean ratio's interval too)."""
+    targets, and each miss with its numbers, or when none is missed the one kept at the lowest × clean ratio (with
+    ``table``, the trials: the × clean ratio's interval too)."""
     rows = rows[(rows["algorithm"] == algorithm) & (rows["factor"] != "clean")]
     missed = rows[~rows["target_met"]]
 
@@ -199,7 +200,13 @@ def misses(rows: pd.DataFrame, algorithm: str = "pistam", table: pd.DataFrame | 
 
     named = "; ".join(f"{r.factor} {ratio(r)} and {r.handovers:.0%}" for r in missed.itertuples())
     met = f"{len(rows) - len(missed)} of {len(rows)} perturbed conditions"
-    tail = f"; missed: {named}." if named else "."
+    if named:
+        tail = f"; missed: {named}."
+    elif len(rows):
+        closest = rows.loc[rows["of_clean"].idxmin()]
+        tail = f"; the closest: {closest.factor} {ratio(closest)} and {closest.handovers:.0%}."
+    else:
+        tail = "."
     return f"{algorithm} meets ≥ {KEEP}× its clean reward with ≥ {HANDOVERS:.0%} handovers in {met}{tail}"
 
 
