@@ -117,14 +117,19 @@ def settings_table(args: argparse.Namespace, column: str, **settings) -> pd.Data
     return out
 
 
-def main() -> None:
-    args = parser(__doc__, "latency-compensation").parse_args()
-    out = settings_table(args, "compensation")
+def study_main(doc: str, slug: str, column: str, texts: dict[str, str], **settings) -> None:
+    """A controller-side study's command: its rows measured (or read back), its table printed and, with
+    ``--save``, written with ``texts`` (title, question, conclusion, caption) as ``data/studies/<slug>.*``."""
+    args = parser(doc, slug).parse_args()
+    out = settings_table(args, column, **settings)
     print(out.to_string(index=False))
     if args.save:
-        seeds_text = development_seeds(args.seeds, args.trials)
-        save("latency-compensation", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
-             seeds=seeds_text)  # fmt: skip
+        save(slug, out, **texts, seeds=development_seeds(args.seeds, args.trials))
+
+
+def main() -> None:
+    texts = dict(title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION)
+    study_main(__doc__, "latency-compensation", "compensation", texts)
 
 
 if __name__ == "__main__":

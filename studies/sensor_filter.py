@@ -14,8 +14,7 @@ touched here.
 
 from __future__ import annotations
 
-from _table import development_seeds, save  # the same folder
-from latency_compensation import parser, settings_table
+from latency_compensation import study_main  # the same folder
 
 from pistam.config_checks import SENSOR_FILTERS
 from pistam.env.perturbations import FACTORS, GROUPS, Perturbation
@@ -44,13 +43,9 @@ SUITE = (
 
 
 def main() -> None:
-    args = parser(__doc__, "sensor-filter").parse_args()
-    out = settings_table(args, "filter", base={}, field="sensor_filter", values=SENSOR_FILTERS, suite=SUITE)
-    print(out.to_string(index=False))
-    if args.save:
-        seeds_text = development_seeds(args.seeds, args.trials)
-        save("sensor-filter", out, title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION,
-             seeds=seeds_text)  # fmt: skip
+    texts = dict(title=TITLE, question=QUESTION, conclusion=CONCLUSION, caption=CAPTION)
+    study_main(__doc__, "sensor-filter", "filter", texts, base={}, field="sensor_filter", values=SENSOR_FILTERS,
+               suite=SUITE)  # fmt: skip
 
 
 if __name__ == "__main__":

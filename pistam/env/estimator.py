@@ -18,7 +18,6 @@ ago, and between the first k + 1 observations (the start, repeated) nothing move
 
 from __future__ import annotations
 
-import numbers
 from collections import deque
 from collections.abc import Callable
 
@@ -27,7 +26,7 @@ import numpy as np
 from pistam.env.actions import N_ACTIONS
 from pistam.env.features import N_FEATURES
 from pistam.env.handover import OBS_BOUND
-from pistam.env.odometry import Odometry
+from pistam.env.odometry import Odometry, checked_latency
 from pistam.env.perturbations import NOISE_FEATURES, Perturbation
 
 FILTERED: dict[str, tuple[str, ...]] = {"ball": ("ball_noise",), "all": tuple(NOISE_FEATURES)}
@@ -51,8 +50,7 @@ class Estimator:
     def __init__(
         self, act: Callable[[np.ndarray], int], odometry: Odometry, noise: np.ndarray, latency: int = 0
     ) -> None:
-        if isinstance(latency, bool) or not isinstance(latency, numbers.Integral) or latency < 0:
-            raise ValueError(f"latency must be a whole number of steps ≥ 0, got {latency!r}")
+        latency = checked_latency(latency)
         if odometry.deltas.shape != (N_ACTIONS, N_FEATURES) or odometry.residual.shape != (N_FEATURES,):
             raise ValueError(f"odometry must hold ({N_ACTIONS}, {N_FEATURES}) deltas and ({N_FEATURES},) residuals, "
                              f"got {odometry.deltas.shape} and {odometry.residual.shape}")  # fmt: skip
@@ -61,7 +59,7 @@ class Estimator:
             raise ValueError(f"noise must be ({N_FEATURES},) variances ≥ 0, got {noise!r}")
         self.act, self.odometry, self.noise = act, odometry, noise
         self.filtered = noise > 0
-        self.sent: deque[int] = deque(maxlen=int(latency) + 1)
+        self.sent: deque[int] = deque(maxlen=latency + 1)
         """The commands sent, the last latency + 1; the oldest moved the world between the last two observations."""
         self.estimate: np.ndarray | None = None
         self.variance: np.ndarray | None = None

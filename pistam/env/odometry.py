@@ -83,6 +83,13 @@ def measure_deltas(
     return measure_odometry(env, rng, trials=trials, steps=steps).deltas
 
 
+def checked_latency(latency) -> int:
+    """``latency`` as an int, or one clear error when it is not a whole number of steps ≥ 0."""
+    if isinstance(latency, bool) or not isinstance(latency, numbers.Integral) or latency < 0:
+        raise ValueError(f"latency must be a whole number of steps ≥ 0, got {latency!r}")
+    return int(latency)
+
+
 class Compensator:
     """``act`` acting on the observation rolled forward by the commands sent since it was taken.
 
@@ -92,11 +99,10 @@ class Compensator:
     """
 
     def __init__(self, act: Callable[[np.ndarray], int], deltas: np.ndarray, latency: int) -> None:
-        if isinstance(latency, bool) or not isinstance(latency, numbers.Integral) or latency < 0:
-            raise ValueError(f"latency must be a whole number of steps ≥ 0, got {latency!r}")
+        latency = checked_latency(latency)
         if deltas.ndim != 2 or deltas.shape[0] != N_ACTIONS:
             raise ValueError(f"deltas must be (N_ACTIONS = {N_ACTIONS}, features), got shape {deltas.shape}")
-        self.act, self.deltas, self.latency = act, deltas, int(latency)
+        self.act, self.deltas, self.latency = act, deltas, latency
         self.sent: deque[int] = deque(maxlen=self.latency)
         """The last ``latency`` commands, oldest first."""
 
